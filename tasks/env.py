@@ -1,0 +1,151 @@
+"""One batched, pure environment interface over MJX, MuJoCo Warp and Brax.
+
+``make_env(spec, backend)`` returns a ``BatchedEnv`` whose ``reset(key, num_envs)`` and
+``step(state, action)`` are pure JAX functions (jit / vmap / scan friendly). Time limits are
+handled here, not by the backend, so every backend reports the same two signals:
+
+* ``termination``: the MDP reached a terminal state (a Brax walker fell); do not bootstrap.
+* ``truncation``: the episode hit ``spec.episode_length``; bootstrap from ``final_obs``.
+
+Done envs are reset automatically inside ``step``. The reset is computed only on steps where
+some env is done (``lax.cond`` over the batch), which for DM Control is once per 1000 steps.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any, Callable
+
+import flax.struct
+import jax
+import jax.numpy as jnp
+
+from tasks.registry import check_backend
+from tasks.spec import TaskSpec
+
+
+@flax.struct.dataclass
+class EnvState:
+  """State of ``num_envs`` environments."""
+  physics: Any
+  """The backend's own per-env state pytree (leading axis: env)."""
+  obs: jax.Array
+  """[B, |X|] observation the agent acts on (already reset where the last step ended)."""
+  episode_step: jax.Array
+  """[B] int32 agent steps taken in the current episode."""
+  episode_return: jax.Array
+  """[B] undiscounted return accumulated in the current episode."""
+  key: jax.Array
+  """RNG for the resets to come."""
+
+
+@flax.struct.dataclass
+class StepResult:
+  """What one batched step returns, beside the new state. All leading axes: [B]."""
+  reward: jax.Array
+  termination: jax.Array
+  """1.0 where the MDP terminated (no bootstrap)."""
+  truncation: jax.Array
+  """1.0 where the time limit cut the episode (bootstrap from ``final_obs``)."""
+  final_obs: jax.Array
+  """[B, |X|] the true observation after this step, before any automatic reset."""
+  episode_return: jax.Array
+  """Return of the episode that ended here (valid where done)."""
+  episode_length: jax.Array
+  """Length of the episode that ended here (valid where done)."""
+
+  @property
+  def done(self) -> jax.Array:
+    return jnp.maximum(self.termination, self.truncation)
+
+
+@flax.struct.dataclass
+class BatchedEnv:
+  """A task on one backend, as pure batched functions."""
+  spec: TaskSpec = flax.struct.field(pytree_node=False)
+  backend: str = flax.struct.field(pytree_node=False)
+  _reset_one: Callable = flax.struct.field(pytree_node=False)
+  _step_one: Callable = flax.struct.field(pytree_node=False)
+
+  def reset(self, key: jax.Array, num_envs: int) -> EnvState:
+    key, sub = jax.random.split(key)
+    physics = jax.vmap(self._reset_one)(jax.random.split(sub, num_envs))
+    return EnvState(physics=physics, obs=physics.obs,
+                    episode_step=jnp.zeros(num_envs, jnp.int32),
+                    episode_return=jnp.zeros(num_envs, jnp.float32), key=key)
+
+  def step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
+    action = jnp.clip(action, -1.0, 1.0)
+    physics = jax.vmap(self._step_one)(state.physics, action)
+    reward = jnp.nan_to_num(physics.reward.astype(jnp.float32))
+    termination = (physics.done > 0).astype(jnp.float32)
+    episode_step = state.episode_step + 1
+    truncation = (episode_step >= self.spec.episode_length).astype(jnp.float32)
+    truncation = truncation * (1.0 - termination)
+    episode_return = state.episode_return + reward
+    done = jnp.maximum(termination, truncation)
+    result = StepResult(reward=reward, termination=termination, truncation=truncation,
+                        final_obs=physics.obs, episode_return=episode_return,
+                        episode_length=episode_step)
+    state = EnvState(physics=physics, obs=physics.obs, episode_step=episode_step,
+                     episode_return=episode_return, key=state.key)
+    state = jax.lax.cond(jnp.any(done > 0), self._reset_done, lambda s, d: s, state, done)
+    return state, result
+
+  def _reset_done(self, state: EnvState, done: jax.Array) -> EnvState:
+    key, sub = jax.random.split(state.key)
+    fresh = jax.vmap(self._reset_one)(jax.random.split(sub, done.shape[0]))
+    # The backend's `done` flag must be cleared too: Brax's State carries it.
+    where = lambda new, old: jnp.where(
+        done.reshape(done.shape + (1,) * (old.ndim - 1)) > 0, new, old)
+    physics = jax.tree.map(where, fresh, state.physics)
+    keep = 1.0 - done
+    return EnvState(physics=physics, obs=physics.obs,
+                    episode_step=(state.episode_step * keep).astype(jnp.int32),
+                    episode_return=state.episode_return * keep, key=key)
+
+
+def _playground(spec: TaskSpec, impl: str):
+  from mujoco_playground import dm_control_suite
+  # Playground's default impl is warp: always name it. Its own time limit is not used here.
+  env = dm_control_suite.load(spec.source_name, config_overrides={"impl": impl})
+  return env
+
+
+def _brax_env(spec: TaskSpec):
+  from brax import envs
+  return envs.get_environment(spec.source_name, backend="mjx")
+
+
+def _check_import(backend: str) -> None:
+  modules = {"mjx": "mujoco_playground", "warp": "mujoco_warp", "brax": "brax"}
+  try:
+    __import__(modules[backend])
+  except ImportError as e:
+    raise RuntimeError(f"backend '{backend}' cannot run here: {e}. "
+                       "Install the project's dependencies (pip install -e .).") from e
+
+
+@functools.lru_cache(maxsize=None)
+def make_env(spec: TaskSpec, backend: str) -> BatchedEnv:
+  """Builds ``spec`` on ``backend`` ('mjx', 'warp' or 'brax'); raises a one-line error if it can't."""
+  check_backend(spec, backend)
+  _check_import(backend)
+  if backend == "brax":
+    raw = _brax_env(spec)
+  else:
+    raw = _playground(spec, "jax" if backend == "mjx" else "warp")
+  if raw.action_size != spec.action_size or raw.observation_size != spec.observation_size:
+    raise RuntimeError(
+        f"{spec.name} on {backend}: built env has |A|={raw.action_size}, "
+        f"|X|={raw.observation_size}; the spec says {spec.action_size}, {spec.observation_size}")
+  return BatchedEnv(spec=spec, backend=backend, _reset_one=raw.reset, _step_one=raw.step)
+
+
+def state_size(spec: TaskSpec, backend: str) -> int:
+  """nq + nv of the model that ``backend`` builds for ``spec`` (for the |S| check)."""
+  if backend == "brax":
+    m = _brax_env(spec).sys.mj_model
+  else:
+    m = _playground(spec, "jax").mj_model
+  return m.nq + m.nv
