@@ -46,12 +46,15 @@ def write_json_atomic(path: os.PathLike, obj: Any) -> None:
   os.replace(tmp, path)
 
 
+def json_line(record: dict[str, Any]) -> str:
+  """One metrics line (no newline), stamped with the schema version."""
+  return json.dumps({"schema_version": SCHEMA_VERSION, **record}, default=_jsonable)
+
+
 def append_jsonl(path: os.PathLike, record: dict[str, Any]) -> None:
   """Appends one line; a crash mid-write leaves at most a torn last line, which readers skip."""
-  line = json.dumps({"schema_version": SCHEMA_VERSION, **record}, default=_jsonable,
-                    allow_nan=True)
   with open(path, "a") as f:
-    f.write(line + "\n")
+    f.write(json_line(record) + "\n")
     f.flush()
 
 

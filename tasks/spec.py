@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Literal
 
 Group = Literal["simple", "hard"]
@@ -62,4 +63,5 @@ class TaskSpec:
     a reachable value.
     """
     lo, hi = self.reward_range
-    return (round(lo * self.horizon, 1), round(hi * self.horizon, 1))
+    # Rounded outwards to whole numbers, so the bound stays a bound.
+    return (float(math.floor(lo * self.horizon)), float(math.ceil(hi * self.horizon)))

@@ -1,0 +1,114 @@
+"""Configuration of the DDPG family (DDPG, D3PG, D4PG): one config, one learner."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+from algorithms.d4pg.heads import HEADS
+
+
+@dataclasses.dataclass(frozen=True)
+class D4PGConfig:
+  """Every switch the paper's ablations turn. Defaults are the paper's D4PG (Section 4).
+
+  Per-task values (learning rate and batch of the paper's simple / hard groups, support,
+  atoms, discount) are filled in by ``algorithms.d4pg.variants.defaults`` from the task spec.
+  """
+
+  critic: Literal["categorical", "mixture_of_gaussians", "scalar"] = "categorical"
+  """Critic head: categorical (D4PG), mixture_of_gaussians (paper appendix) or scalar (D3PG/DDPG)."""
+  num_atoms: int = 51
+  """Categorical atoms; the paper uses 51, and 101 on humanoid-scale tasks."""
+  v_min: float = -150.0
+  """Lower end of the categorical support (per task: reward range x horizon)."""
+  v_max: float = 150.0
+  """Upper end of the categorical support."""
+  num_components: int = 5
+  """Gaussians in the mixture critic."""
+  n_step: int = 5
+  """N of the N-step return; the paper compares 1 and 5."""
+  discount: float = 0.99
+  """gamma; the bootstrap is discounted by gamma^N."""
+  prioritized: bool = True
+  """Prioritized replay; off means uniform sampling (alpha = 0) through the same code."""
+  priority_exponent: float = 0.6
+  """alpha in P(i) = p_i^alpha / sum p^alpha (Schaul et al. 2016)."""
+  importance_exponent: float = 1.0
+  """beta in w_i = (R P(i))^-beta; the paper's (R p_i)^-1 is beta = 1."""
+  num_envs: int = 1024
+  """K parallel actors (batched envs) writing one replay table."""
+  unroll_length: int = 1
+  """Env steps each actor takes per training iteration."""
+  replay_ratio: float = 32.0
+  """Samples per inserted transition: batch x updates / (K x unroll). Acme's D4PG runs at 32."""
+  min_replay_size: int = 10_000
+  """Transitions in the table before learning starts."""
+  replay_size: int = 1_000_000
+  """R, the replay table's capacity in transitions."""
+  batch_size: int = 256
+  """Minibatch size: 256 (simple tasks) or 512 (hard tasks), the paper's values."""
+  actor_lr: float = 1e-4
+  """Adam learning rate of the actor: 1e-4, or 5e-5 on hard tasks (paper)."""
+  critic_lr: float = 1e-4
+  """Adam learning rate of the critic (same groups)."""
+  sigma: float = 0.3
+  """Exploration noise scale epsilon: a = pi(x) + sigma N(0, 1) (paper)."""
+  noise: Literal["gaussian", "ou"] = "gaussian"
+  """Exploration process; 'ou' is Ornstein-Uhlenbeck noise as in the original DDPG."""
+  ou_theta: float = 0.15
+  """Mean reversion of the OU process (Lillicrap et al. 2016)."""
+  t_target: int = 100
+  """Learner steps between copies of the online networks into the target networks."""
+  target_polyak: float = 0.0
+  """If > 0, Polyak averaging tau per learner step replaces the periodic copy."""
+  t_actors: int = 1
+  """Learner steps between refreshes of the actors' parameters (1 = always fresh)."""
+  actor_layers: tuple[int, ...] = (300, 200)
+  """Actor MLP sizes (Acme's D4PG defaults)."""
+  critic_layers: tuple[int, ...] = (400, 300)
+  """Critic MLP sizes (Acme's D4PG defaults)."""
+  layer_norm: bool = True
+  """Layer-normalise the first layer (Acme's LayerNormMLP)."""
+
+  def __post_init__(self):
+    _check(self.critic in HEADS, f"critic must be one of {', '.join(HEADS)}, got '{self.critic}'")
+    _check(self.num_atoms >= 2, f"num_atoms must be >= 2, got {self.num_atoms}")
+    _check(self.v_min < self.v_max, f"v_min ({self.v_min}) must be < v_max ({self.v_max})")
+    _check(self.num_components >= 1, f"num_components must be >= 1, got {self.num_components}")
+    _check(self.n_step >= 1, f"n_step must be >= 1, got {self.n_step}")
+    _check(0.0 <= self.discount <= 1.0, f"discount must be in [0, 1], got {self.discount}")
+    _check(self.priority_exponent >= 0, "priority_exponent must be >= 0")
+    _check(self.importance_exponent >= 0, "importance_exponent must be >= 0")
+    _check(self.num_envs >= 1, f"num_envs must be >= 1, got {self.num_envs}")
+    _check(self.unroll_length >= 1, f"unroll_length must be >= 1, got {self.unroll_length}")
+    _check(self.replay_ratio > 0, f"replay_ratio must be > 0, got {self.replay_ratio}")
+    _check(self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}")
+    _check(self.batch_size <= self.replay_size,
+           f"batch_size ({self.batch_size}) must be <= replay_size ({self.replay_size})")
+    rows = self.replay_size // self.num_envs
+    _check(rows > max(self.n_step, self.unroll_length),
+           f"replay_size ({self.replay_size}) must hold more than max(n_step, unroll_length) "
+           f"steps of each of the {self.num_envs} envs")
+    _check(self.min_replay_size <= self.replay_size,
+           f"min_replay_size ({self.min_replay_size}) must be <= replay_size ({self.replay_size})")
+    _check(self.actor_lr > 0 and self.critic_lr > 0, "learning rates must be > 0")
+    _check(self.sigma >= 0, f"sigma must be >= 0, got {self.sigma}")
+    _check(self.t_target >= 1 and self.t_actors >= 1, "t_target and t_actors must be >= 1")
+    _check(0.0 <= self.target_polyak <= 1.0, "target_polyak must be in [0, 1]")
+
+  @property
+  def updates_per_iteration(self) -> int:
+    """Learner steps per iteration that realise ``replay_ratio`` (at least one)."""
+    inserted = self.num_envs * self.unroll_length
+    return max(1, round(self.replay_ratio * inserted / self.batch_size))
+
+  @property
+  def effective_replay_ratio(self) -> float:
+    """The ratio actually run, after rounding the number of updates."""
+    return self.updates_per_iteration * self.batch_size / (self.num_envs * self.unroll_length)
+
+
+def _check(ok: bool, message: str) -> None:
+  if not ok:
+    raise ValueError(message)

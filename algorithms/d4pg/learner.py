@@ -1,0 +1,232 @@
+"""The DDPG-family agent: D4PG, D3PG and DDPG are this one learner with different heads.
+
+Algorithm 1 of Barth-Maron et al. (2018), batched: K actors step K envs in lockstep and write
+one replay table; the learner samples (prioritized) N-step transitions, updates the
+distributional critic and the deterministic actor, writes back priorities, and periodically
+copies target and actor parameters. One ``train_iteration`` does all of it as one program.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import flax.struct
+import jax
+import jax.numpy as jnp
+import optax
+
+from algorithms.common.networks import Critic, DeterministicActor
+from algorithms.d4pg import replay as replay_lib
+from algorithms.d4pg.config import D4PGConfig
+from algorithms.d4pg.heads import CriticHead, make_head
+from tasks.env import BatchedEnv, EnvState
+
+
+@flax.struct.dataclass
+class Params:
+  actor: Any
+  critic: Any
+
+
+@flax.struct.dataclass
+class D4PGState:
+  params: Params
+  """Online parameters (theta, w)."""
+  target: Params
+  """Target parameters (theta', w')."""
+  behaviour: Any
+  """Actor parameters the K actors act with: refreshed every t_actors learner steps."""
+  actor_opt: Any
+  critic_opt: Any
+  replay: replay_lib.Replay
+  env_state: EnvState
+  noise: jax.Array
+  """[K, |A|] Ornstein-Uhlenbeck state (zero for Gaussian exploration)."""
+  key: jax.Array
+  actor_steps: jax.Array
+  learner_steps: jax.Array
+
+
+@dataclasses.dataclass(frozen=True)
+class D4PG:
+  """The agent; ``name`` is the variant it was built as (d4pg, d3pg, ddpg, ...)."""
+  env: BatchedEnv
+  config: D4PGConfig
+  name: str = "d4pg"
+
+  # -- networks ------------------------------------------------------------------------
+  @property
+  def head(self) -> CriticHead:
+    c = self.config
+    return make_head(c.critic, num_atoms=c.num_atoms, v_min=c.v_min, v_max=c.v_max,
+                     num_components=c.num_components)
+
+  @property
+  def actor_net(self) -> DeterministicActor:
+    return DeterministicActor(self.env.spec.action_size, self.config.actor_layers,
+                              self.config.layer_norm)
+
+  @property
+  def critic_net(self) -> Critic:
+    return Critic(self.head.num_outputs, self.config.critic_layers, self.config.layer_norm)
+
+  @property
+  def steps_per_iteration(self) -> int:
+    return self.config.num_envs * self.config.unroll_length
+
+  def _optimizers(self):
+    return optax.adam(self.config.actor_lr), optax.adam(self.config.critic_lr)
+
+  # -- interface -----------------------------------------------------------------------
+  def init(self, key: jax.Array) -> D4PGState:
+    spec, c = self.env.spec, self.config
+    key, k_actor, k_critic, k_env = jax.random.split(key, 4)
+    obs = jnp.zeros((1, spec.observation_size))
+    act = jnp.zeros((1, spec.action_size))
+    params = Params(actor=self.actor_net.init(k_actor, obs),
+                    critic=self.critic_net.init(k_critic, obs, act))
+    actor_opt, critic_opt = self._optimizers()
+    return D4PGState(
+        params=params, target=params, behaviour=params.actor,
+        actor_opt=actor_opt.init(params.actor), critic_opt=critic_opt.init(params.critic),
+        replay=replay_lib.init(c.replay_size, c.num_envs, spec.observation_size,
+                               spec.action_size),
+        env_state=self.env.reset(k_env, c.num_envs),
+        noise=jnp.zeros((c.num_envs, spec.action_size)), key=key,
+        actor_steps=jnp.int32(0), learner_steps=jnp.int32(0))
+
+  def policy_params(self, state: D4PGState) -> Any:
+    return state.params.actor
+
+  def policy(self, params: Any, obs: jax.Array) -> jax.Array:
+    return self.actor_net.apply(params, obs)
+
+  def train_iteration(self, state: D4PGState) -> tuple[D4PGState, dict[str, jax.Array]]:
+    state, act_metrics = self._act(state)
+    ready = replay_lib.num_sampleable(state.replay, self.config.n_step) >= max(
+        self.config.min_replay_size, 1)
+    state, learn_metrics = jax.lax.cond(ready, self._learn, self._skip_learning, state)
+    return state, {**act_metrics, **learn_metrics}
+
+  # -- acting --------------------------------------------------------------------------
+  def _act(self, state: D4PGState):
+    """Unrolls the K actors for ``unroll_length`` steps and writes the steps to replay."""
+    c = self.config
+
+    def step(carry, key):
+      env_state, noise = carry
+      obs = env_state.obs
+      noise = self._next_noise(noise, key)
+      action = jnp.clip(self.policy(state.behaviour, obs) + noise, -1.0, 1.0)
+      env_state, result = self.env.step(env_state, action)
+      # OU noise restarts with each episode; Gaussian noise has no memory anyway.
+      noise = noise * (1.0 - result.done)[:, None]
+      stored = (obs, action, result.reward, result.termination, result.truncation,
+                result.final_obs)
+      return (env_state, noise), (stored, result)
+
+    key, sub = jax.random.split(state.key)
+    (env_state, noise), (stored, results) = jax.lax.scan(
+        step, (state.env_state, state.noise), jax.random.split(sub, c.unroll_length))
+    replay = replay_lib.insert(state.replay, *stored)
+    state = state.replace(env_state=env_state, noise=noise, replay=replay, key=key,
+                          actor_steps=state.actor_steps + self.steps_per_iteration)
+    return state, _episode_metrics(results)
+
+  def _next_noise(self, noise: jax.Array, key: jax.Array) -> jax.Array:
+    c = self.config
+    eps = c.sigma * jax.random.normal(key, noise.shape)
+    if c.noise == "ou":
+      return (1.0 - c.ou_theta) * noise + eps
+    return eps
+
+  # -- learning ------------------------------------------------------------------------
+  def _learn(self, state: D4PGState):
+    def update(state, key):
+      state, metrics = self._learner_step(state, key)
+      return state, metrics
+
+    key, sub = jax.random.split(state.key)
+    state, metrics = jax.lax.scan(
+        update, state.replace(key=key),
+        jax.random.split(sub, self.config.updates_per_iteration))
+    return state, jax.tree.map(jnp.mean, metrics)
+
+  def _skip_learning(self, state: D4PGState):
+    zeros = jax.eval_shape(lambda s: self._learn(s)[1], state)
+    return state, jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), zeros)
+
+  def _learner_step(self, state: D4PGState, key: jax.Array):
+    c = self.config
+    k_sample, k_loss = jax.random.split(key)
+    alpha = c.priority_exponent if c.prioritized else 0.0
+    idx, weights = replay_lib.sample_indices(state.replay, k_sample, c.batch_size, c.n_step,
+                                             alpha, c.importance_exponent if c.prioritized
+                                             else 0.0)
+    batch = replay_lib.gather(state.replay, idx, c.n_step, c.discount)
+
+    (critic_loss, priority), critic_grads = jax.value_and_grad(self._critic_loss, has_aux=True)(
+        state.params.critic, state.target, batch, weights, k_loss)
+    actor_loss, actor_grads = jax.value_and_grad(self._actor_loss)(
+        state.params.actor, state.params.critic, batch.obs_tm1)
+
+    actor_opt, critic_opt = self._optimizers()
+    a_updates, a_state = actor_opt.update(actor_grads, state.actor_opt)
+    c_updates, c_state = critic_opt.update(critic_grads, state.critic_opt)
+    params = Params(actor=optax.apply_updates(state.params.actor, a_updates),
+                    critic=optax.apply_updates(state.params.critic, c_updates))
+    learner_steps = state.learner_steps + 1
+    state = state.replace(
+        params=params, actor_opt=a_state, critic_opt=c_state,
+        target=self._next_target(state.target, params, learner_steps),
+        behaviour=_every(learner_steps, c.t_actors, params.actor, state.behaviour),
+        replay=replay_lib.update_priorities(state.replay, idx, priority),
+        learner_steps=learner_steps)
+    metrics = {"critic_loss": critic_loss, "actor_loss": actor_loss,
+               "priority_mean": priority.mean(), "importance_weight_min": weights.min(),
+               "n_step_discount_mean": batch.discount_t.mean()}
+    return state, metrics
+
+  def _critic_loss(self, critic_params, target: Params, batch: replay_lib.Batch,
+                   weights: jax.Array, key: jax.Array):
+    """Importance-weighted head loss on N-step targets Z'(x_t, pi'(x_t)) (Algorithm 1, l. 7-9)."""
+    a_t = self.actor_net.apply(target.actor, batch.obs_t)
+    out_t = self.critic_net.apply(target.critic, batch.obs_t, a_t)
+    out_tm1 = self.critic_net.apply(critic_params, batch.obs_tm1, batch.action_tm1)
+    loss, priority = self.head.loss(out_tm1, batch.reward_t, batch.discount_t, out_t, key)
+    return jnp.mean(weights * loss), priority
+
+  def _actor_loss(self, actor_params, critic_params, obs_tm1: jax.Array) -> jax.Array:
+    """-E[Z(x, pi(x))]: the deterministic policy gradient through the critic's mean (l. 10)."""
+    action = self.actor_net.apply(actor_params, obs_tm1)
+    out = self.critic_net.apply(jax.lax.stop_gradient(critic_params), obs_tm1, action)
+    return -jnp.mean(self.head.mean(out))
+
+  def _next_target(self, target: Params, params: Params, learner_steps: jax.Array) -> Params:
+    tau = self.config.target_polyak
+    if tau > 0:
+      return optax.incremental_update(params, target, tau)
+    return _every(learner_steps, self.config.t_target, params, target)
+
+
+def _every(step: jax.Array, period: int, new: Any, old: Any) -> Any:
+  """``new`` on every ``period``-th step, else ``old``."""
+  if period == 1:
+    return new
+  take = step % period == 0
+  return jax.tree.map(lambda n, o: jnp.where(take, n, o), new, old)
+
+
+def _episode_metrics(results) -> dict[str, jax.Array]:
+  """Mean return and length of the training episodes that ended in this iteration."""
+  done = results.done
+  n = done.sum()
+  safe = jnp.maximum(n, 1.0)
+  return {"episodes": n,
+          "episode_return": jnp.where(n > 0, (done * results.episode_return).sum() / safe, jnp.nan),
+          "reward_mean": results.reward.mean()}
+
+
+def build(env: BatchedEnv, config: D4PGConfig, name: str = "d4pg") -> D4PG:
+  return D4PG(env, config, name)

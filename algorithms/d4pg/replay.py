@@ -1,0 +1,141 @@
+"""Replay table shared by K parallel actors, with N-step windows and prioritized sampling.
+
+Storage is time-major, one row per env step of all K actors: ``[T, K, ...]`` with
+``T = replay_size // K``. An item is the window that starts at row ``t`` of actor ``k``;
+its N-step target is assembled at sample time from rows ``t .. t+N-1``, so windows never span
+two episodes (the window stops at the first done) and every transition of an episode,
+including its last N-1, becomes an item. Items younger than N-1 rows are not sampled yet.
+
+Prioritized sampling (Schaul et al. 2016, as used by D4PG): item i is drawn with probability
+P(i) = p_i^alpha / sum_j p_j^alpha and its loss weighted by w_i = (R P(i))^-beta / max_j w_j,
+R the number of sampleable items; alpha = 0 is uniform replay, through the same code.
+New items enter with the largest priority seen so far.
+"""
+
+from __future__ import annotations
+
+import chex
+import flax.struct
+import jax
+import jax.numpy as jnp
+
+_MIN_PRIORITY = 1e-6  # keeps an item with zero TD error sampleable
+
+
+@flax.struct.dataclass
+class Replay:
+  obs: jax.Array            # [T, K, X] observation acted on
+  action: jax.Array         # [T, K, A]
+  reward: jax.Array         # [T, K]
+  termination: jax.Array    # [T, K]
+  truncation: jax.Array     # [T, K]
+  next_obs: jax.Array       # [T, K, X] true next observation (before any auto-reset)
+  priority: jax.Array       # [T, K] priority of the item starting at that row
+  max_priority: jax.Array   # scalar
+  insert_row: jax.Array     # int32: the row the next write starts at
+  num_rows: jax.Array       # int32: rows written so far, at most T
+
+  @property
+  def capacity_rows(self) -> int:
+    return self.reward.shape[0]
+
+  @property
+  def num_actors(self) -> int:
+    return self.reward.shape[1]
+
+
+@flax.struct.dataclass
+class Batch:
+  """N-step transitions: (x_tm1, a_tm1) -> return r_t, discount_t = gamma^n (1 - term), x_t."""
+  obs_tm1: jax.Array
+  action_tm1: jax.Array
+  reward_t: jax.Array
+  discount_t: jax.Array
+  obs_t: jax.Array
+
+
+def init(capacity: int, num_actors: int, obs_size: int, action_size: int) -> Replay:
+  if capacity < num_actors:
+    raise ValueError(f"replay_size {capacity} is smaller than num_envs {num_actors}")
+  rows = capacity // num_actors
+  z = lambda *s: jnp.zeros((rows, num_actors) + s, jnp.float32)
+  return Replay(obs=z(obs_size), action=z(action_size), reward=z(), termination=z(),
+                truncation=z(), next_obs=z(obs_size), priority=z(),
+                max_priority=jnp.float32(1.0), insert_row=jnp.int32(0), num_rows=jnp.int32(0))
+
+
+def insert(replay: Replay, obs, action, reward, termination, truncation, next_obs) -> Replay:
+  """Writes U rows (leading axis U, then K) at the insertion point, wrapping around."""
+  u = reward.shape[0]
+  chex.assert_shape(reward, (u, replay.num_actors))
+  rows = (replay.insert_row + jnp.arange(u)) % replay.capacity_rows
+  put = lambda buf, x: buf.at[rows].set(x.astype(buf.dtype))
+  return replay.replace(
+      obs=put(replay.obs, obs), action=put(replay.action, action),
+      reward=put(replay.reward, reward), termination=put(replay.termination, termination),
+      truncation=put(replay.truncation, truncation), next_obs=put(replay.next_obs, next_obs),
+      priority=replay.priority.at[rows].set(replay.max_priority),
+      insert_row=(replay.insert_row + u) % replay.capacity_rows,
+      num_rows=jnp.minimum(replay.num_rows + u, replay.capacity_rows))
+
+
+def sampleable(replay: Replay, n_step: int) -> jax.Array:
+  """[T, K] mask of items whose N-step window has been written."""
+  t = jnp.arange(replay.capacity_rows)
+  age = (replay.insert_row - 1 - t) % replay.capacity_rows
+  ok = (t < replay.num_rows) & (age >= n_step - 1)
+  return jnp.broadcast_to(ok[:, None], replay.priority.shape)
+
+
+def num_sampleable(replay: Replay, n_step: int) -> jax.Array:
+  return jnp.maximum(replay.num_rows - (n_step - 1), 0) * replay.num_actors
+
+
+def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
+                   alpha: float, beta: float) -> tuple[jax.Array, jax.Array]:
+  """Draws flat item indices with P(i) = p_i^alpha / sum p^alpha; returns (indices, weights).
+
+  Inverse-CDF sampling over a cumulative sum: O(R) per draw of the whole batch, which on an
+  accelerator costs less than a sum tree's log R dependent gathers at R = 1e6.
+  """
+  mask = sampleable(replay, n_step).reshape(-1)
+  p = jnp.where(mask, replay.priority.reshape(-1) ** alpha, 0.0)
+  cdf = jnp.cumsum(p)
+  total = cdf[-1]
+  u = jax.random.uniform(key, (batch_size,)) * total
+  idx = jnp.clip(jnp.searchsorted(cdf, u, side="right"), 0, p.shape[0] - 1)
+  prob = p[idx] / total
+  w = (mask.sum() * prob) ** (-beta)
+  return idx, w / jnp.max(w)
+
+
+def gather(replay: Replay, idx: jax.Array, n_step: int, discount: float) -> Batch:
+  """Assembles N-step transitions for flat item indices.
+
+  r_t = sum_{j<n} gamma^j r_{t+j}; discount_t = gamma^n (1 - term_{t+n-1}), where n <= N stops
+  at the first termination or truncation inside the window. At a truncation the bootstrap
+  observation is the true final one, so time limits are bootstrapped and terminations not.
+  """
+  t, k = jnp.divmod(idx, replay.num_actors)
+  rows = (t[:, None] + jnp.arange(n_step)[None, :]) % replay.capacity_rows  # [B, N]
+  kk = k[:, None]
+  reward, term = replay.reward[rows, kk], replay.termination[rows, kk]
+  done = jnp.maximum(term, replay.truncation[rows, kk])
+  # alive[j] = 1 while no done occurred strictly before step j of the window.
+  alive = jnp.cumprod(jnp.concatenate([jnp.ones_like(done[:, :1]), 1.0 - done[:, :-1]], 1), 1)
+  gammas = discount ** jnp.arange(n_step, dtype=jnp.float32)
+  n = alive.sum(1).astype(jnp.int32)
+  last = n - 1
+  b = jnp.arange(idx.shape[0])
+  return Batch(
+      obs_tm1=replay.obs[t, k], action_tm1=replay.action[t, k],
+      reward_t=(alive * gammas * reward).sum(1),
+      discount_t=discount ** n.astype(jnp.float32) * (1.0 - term[b, last]),
+      obs_t=replay.next_obs[rows[b, last], k])
+
+
+def update_priorities(replay: Replay, idx: jax.Array, priority: jax.Array) -> Replay:
+  priority = jnp.maximum(jax.lax.stop_gradient(priority), _MIN_PRIORITY)
+  flat = replay.priority.reshape(-1).at[idx].set(priority)
+  return replay.replace(priority=flat.reshape(replay.priority.shape),
+                        max_priority=jnp.maximum(replay.max_priority, priority.max()))

@@ -1,0 +1,1 @@
+"""Proximal Policy Optimization: the paper's on-policy baseline."""

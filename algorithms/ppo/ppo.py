@@ -1,0 +1,359 @@
+"""PPO (clipped surrogate, GAE(lambda)) on the batched env: config, state and the train step.
+
+One ``train_iteration`` is one PPO iteration, a single pure program:
+
+1. act for ``rollout_length`` = unroll_length * num_unrolls steps in each of the K envs with
+   the current stochastic policy (``lax.scan``), recording pre-squash actions and log pi_old;
+2. merge the rollout's observations into the running normaliser;
+3. compute V(x_tm1), V(x_t) (x_t the true next state) once, then GAE advantages and
+   lambda-returns over the whole rollout;
+4. ``num_updates_per_batch`` epochs, each a fresh shuffle of the transitions into
+   ``num_minibatches`` minibatches and one Adam step on each (nested ``lax.scan``).
+
+The loss of a minibatch is
+
+  L = L_clip(rho, A_hat) + c_V L_V - c_H H[pi],   rho = exp(log pi(a|x) - log pi_old(a|x)),
+
+with A_hat the advantages normalised over the minibatch (see ``losses``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import chex
+import flax.linen as nn
+import flax.struct
+import jax
+import jax.numpy as jnp
+import optax
+
+from algorithms.common import normalization
+from algorithms.ppo import losses
+from algorithms.ppo.networks import PolicyNetwork, TanhNormal, ValueNetwork
+from tasks.env import BatchedEnv, EnvState
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+  """PPO hyperparameters. Defaults: Playground's tuned DM Control PPO (see ``variants``)."""
+
+  num_envs: int = 2048
+  """K: parallel environments stepped together (Playground: 2048)."""
+  unroll_length: int = 30
+  """Env steps per env in one unroll (Playground: 30)."""
+  batch_size: int = 1024
+  """Unrolls (of ``unroll_length`` steps) per minibatch, as in Brax (Playground: 1024)."""
+  num_minibatches: int = 32
+  """Minibatches per epoch (Playground: 32). One iteration collects batch_size x
+  num_minibatches unrolls, i.e. batch_size x num_minibatches / num_envs unrolls per env."""
+  num_updates_per_batch: int = 16
+  """Epochs over each collected batch (Playground: 16)."""
+  learning_rate: float = 1e-3
+  """Adam step size, constant (Playground: 1e-3)."""
+  discount: float = 0.995
+  """gamma of the advantages (Playground: 0.995; 0.95 for BallInCup and FingerSpin)."""
+  gae_lambda: float = 0.95
+  """GAE's lambda (Brax PPO default: 0.95; Playground keeps it)."""
+  clipping_epsilon: float = 0.3
+  """eps of the clipped surrogate (Brax PPO default: 0.3; Playground keeps it)."""
+  value_clipping_epsilon: float | None = None
+  """eps of the clipped value loss, in scaled-reward units; None: unclipped (Brax default)."""
+  entropy_cost: float = 1e-2
+  """c_H, weight of the entropy bonus (Playground: 1e-2)."""
+  value_loss_coefficient: float = 0.5
+  """c_V, weight of 1/2 (G - V)^2 (Brax PPO default: 0.5)."""
+  reward_scaling: float = 10.0
+  """Rewards are multiplied by this before GAE and the value loss (Playground: 10)."""
+  normalize_observations: bool = True
+  """Whiten observations with running statistics of everything seen (Playground: True)."""
+  normalize_advantage: bool = True
+  """Standardise advantages within each minibatch (Brax PPO default: True)."""
+  max_grad_norm: float | None = None
+  """Clip the global gradient norm to this; None: no clipping (Brax default; Playground
+  sets none for DM Control)."""
+  policy_layer_sizes: tuple[int, ...] = (32, 32, 32, 32)
+  """Policy MLP hidden widths (Brax make_ppo_networks default; Playground keeps it)."""
+  value_layer_sizes: tuple[int, ...] = (256, 256, 256, 256, 256)
+  """Value MLP hidden widths (Brax make_ppo_networks default; Playground keeps it)."""
+  activation: str = "swish"
+  """Hidden activation, a flax.linen name (Brax make_ppo_networks default: swish)."""
+  min_std: float = 1e-3
+  """sigma_min of the tanh-Gaussian (Brax NormalTanhDistribution default)."""
+  suggested_env_steps: int = 60_000_000
+  """Env-step budget the defaults were tuned for; advice to the harness, unused here
+  (Playground: 60M; 100M for AcrobotSwingup*, Swimmer*, WalkerRun)."""
+
+  def __post_init__(self):
+    _check(self.num_envs >= 1, f"num_envs must be >= 1, got {self.num_envs}")
+    _check(self.unroll_length >= 1, f"unroll_length must be >= 1, got {self.unroll_length}")
+    _check(self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}")
+    _check(self.num_minibatches >= 1,
+           f"num_minibatches must be >= 1, got {self.num_minibatches}")
+    _check(self.num_updates_per_batch >= 1,
+           f"num_updates_per_batch must be >= 1, got {self.num_updates_per_batch}")
+    _check((self.batch_size * self.num_minibatches) % self.num_envs == 0,
+           f"batch_size x num_minibatches ({self.batch_size * self.num_minibatches}) must be "
+           f"a multiple of num_envs ({self.num_envs})")
+    _check(self.learning_rate > 0, f"learning_rate must be > 0, got {self.learning_rate}")
+    _check(0 < self.discount <= 1, f"discount must be in (0, 1], got {self.discount}")
+    _check(0 <= self.gae_lambda <= 1, f"gae_lambda must be in [0, 1], got {self.gae_lambda}")
+    _check(self.clipping_epsilon > 0,
+           f"clipping_epsilon must be > 0, got {self.clipping_epsilon}")
+    _check(self.value_clipping_epsilon is None or self.value_clipping_epsilon > 0,
+           f"value_clipping_epsilon must be > 0 or None, got {self.value_clipping_epsilon}")
+    _check(self.entropy_cost >= 0, f"entropy_cost must be >= 0, got {self.entropy_cost}")
+    _check(self.value_loss_coefficient > 0,
+           f"value_loss_coefficient must be > 0, got {self.value_loss_coefficient}")
+    _check(self.reward_scaling > 0, f"reward_scaling must be > 0, got {self.reward_scaling}")
+    _check(self.max_grad_norm is None or self.max_grad_norm > 0,
+           f"max_grad_norm must be > 0 or None, got {self.max_grad_norm}")
+    _check(self.min_std > 0, f"min_std must be > 0, got {self.min_std}")
+    for name in ("policy_layer_sizes", "value_layer_sizes"):
+      sizes = getattr(self, name)
+      _check(len(sizes) > 0 and all(s >= 1 for s in sizes),
+             f"{name} must be a non-empty tuple of positive widths, got {sizes}")
+    _check(callable(getattr(nn, self.activation, None)),
+           f"activation '{self.activation}' is not a flax.linen function")
+
+  @property
+  def num_unrolls(self) -> int:
+    """Unrolls per env in one iteration (Brax's batch_size x num_minibatches / num_envs)."""
+    return self.batch_size * self.num_minibatches // self.num_envs
+
+  @property
+  def rollout_length(self) -> int:
+    """Env steps per env in one iteration."""
+    return self.unroll_length * self.num_unrolls
+
+  @property
+  def minibatch_size(self) -> int:
+    """Transitions per gradient step."""
+    return self.batch_size * self.unroll_length
+
+
+def _check(ok: bool, message: str) -> None:
+  if not ok:
+    raise ValueError(message)
+
+
+@flax.struct.dataclass
+class PPOParams:
+  policy: Any
+  value: Any
+
+
+@flax.struct.dataclass
+class PolicyParams:
+  """What the deterministic policy needs: the observation statistics and the policy net."""
+  obs_stats: normalization.RunningStatistics
+  policy: Any
+
+
+@flax.struct.dataclass
+class PPOState:
+  params: PPOParams
+  opt_state: optax.OptState
+  obs_stats: normalization.RunningStatistics
+  env_state: EnvState
+  key: jax.Array
+  actor_steps: jax.Array
+  learner_steps: jax.Array
+
+
+@flax.struct.dataclass
+class Rollout:
+  """Time-major [T, K, ...] record of one rollout."""
+  obs: jax.Array
+  """x_tm1, the raw observation acted on."""
+  raw_action: jax.Array
+  """u_tm1, the pre-tanh action (a_tm1 = tanh(u_tm1))."""
+  log_prob: jax.Array
+  """log pi_old(a_tm1|x_tm1)."""
+  reward: jax.Array
+  termination: jax.Array
+  truncation: jax.Array
+  next_obs: jax.Array
+  """x_t, the true next observation (``final_obs``, before any reset)."""
+
+
+@flax.struct.dataclass
+class Batch:
+  """Flat [N, ...] transitions the epochs shuffle."""
+  obs: jax.Array
+  """Normalised x_tm1."""
+  raw_action: jax.Array
+  log_prob: jax.Array
+  advantage: jax.Array
+  returns: jax.Array
+  value: jax.Array
+  """V_old(x_tm1), for the clipped value loss."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PPO:
+  env: BatchedEnv
+  config: PPOConfig
+  name: str = "ppo"
+
+  @property
+  def steps_per_iteration(self) -> int:
+    return self.config.num_envs * self.config.rollout_length
+
+  @property
+  def _policy_net(self) -> PolicyNetwork:
+    return PolicyNetwork(self.env.spec.action_size, self.config.policy_layer_sizes,
+                         self.config.activation)
+
+  @property
+  def _value_net(self) -> ValueNetwork:
+    return ValueNetwork(self.config.value_layer_sizes, self.config.activation)
+
+  @property
+  def _dist(self) -> TanhNormal:
+    return TanhNormal(self.config.min_std)
+
+  @property
+  def _optimizer(self) -> optax.GradientTransformation:
+    adam = optax.adam(self.config.learning_rate)
+    if self.config.max_grad_norm is None:
+      return adam
+    return optax.chain(optax.clip_by_global_norm(self.config.max_grad_norm), adam)
+
+  def init(self, key: jax.Array) -> PPOState:
+    key, policy_key, value_key, env_key = jax.random.split(key, 4)
+    dummy = jnp.zeros((1, self.env.spec.observation_size), jnp.float32)
+    params = PPOParams(policy=self._policy_net.init(policy_key, dummy),
+                       value=self._value_net.init(value_key, dummy))
+    return PPOState(params=params, opt_state=self._optimizer.init(params),
+                    obs_stats=normalization.init(self.env.spec.observation_size),
+                    env_state=self.env.reset(env_key, self.config.num_envs), key=key,
+                    actor_steps=jnp.int32(0), learner_steps=jnp.int32(0))
+
+  def train_iteration(self, state: PPOState) -> tuple[PPOState, dict[str, jax.Array]]:
+    cfg = self.config
+    key, rollout_key, epochs_key = jax.random.split(state.key, 3)
+    env_state, rollout, episode_metrics = self._rollout(state, rollout_key)
+
+    obs_stats = state.obs_stats
+    if cfg.normalize_observations:
+      obs_stats = normalization.update(obs_stats, rollout.obs)
+    batch, batch_metrics = self._make_batch(state.params.value, obs_stats, rollout)
+
+    (params, opt_state), update_metrics = jax.lax.scan(
+        lambda carry, k: self._epoch(carry, batch, k), (state.params, state.opt_state),
+        jax.random.split(epochs_key, cfg.num_updates_per_batch))
+
+    num_updates = cfg.num_updates_per_batch * cfg.num_minibatches
+    state = state.replace(params=params, opt_state=opt_state, obs_stats=obs_stats,
+                          env_state=env_state, key=key,
+                          actor_steps=state.actor_steps + self.steps_per_iteration,
+                          learner_steps=state.learner_steps + num_updates)
+    metrics = {k: jnp.mean(v) for k, v in update_metrics.items()}
+    return state, {**metrics, **batch_metrics, **episode_metrics}
+
+  def policy_params(self, state: PPOState) -> PolicyParams:
+    return PolicyParams(obs_stats=state.obs_stats, policy=state.params.policy)
+
+  def policy(self, params: PolicyParams, obs: jax.Array) -> jax.Array:
+    out = self._policy_net.apply(params.policy, normalization.normalize(params.obs_stats, obs))
+    return self._dist.mode(out)
+
+  # ------------------------------------------------------------------ steps of an iteration
+
+  def _rollout(self, state: PPOState, key: jax.Array):
+    """Acts ``rollout_length`` steps in every env with the stochastic policy."""
+    policy_params, obs_stats = state.params.policy, state.obs_stats
+
+    def step(env_state, key):
+      obs = env_state.obs
+      out = self._policy_net.apply(policy_params, normalization.normalize(obs_stats, obs))
+      raw_action = self._dist.sample_raw(out, key)
+      log_prob = self._dist.log_prob(out, raw_action)
+      env_state, result = self.env.step(env_state, jnp.tanh(raw_action))
+      transition = Rollout(obs=obs, raw_action=raw_action, log_prob=log_prob,
+                           reward=result.reward, termination=result.termination,
+                           truncation=result.truncation, next_obs=result.final_obs)
+      return env_state, (transition, result.done, result.episode_return)
+
+    env_state, (rollout, done, episode_return) = jax.lax.scan(
+        step, state.env_state, jax.random.split(key, self.config.rollout_length))
+    episodes = jnp.sum(done)
+    metrics = {
+        "reward_mean": jnp.mean(rollout.reward),
+        "episodes": episodes,
+        # Mean return of the episodes that ended in this rollout; 0 when none did.
+        "episode_return": jnp.sum(done * episode_return) / jnp.maximum(episodes, 1.0),
+    }
+    return env_state, rollout, metrics
+
+  def _make_batch(self, value_params, obs_stats, rollout: Rollout):
+    """Advantages and lambda-returns of the rollout, flattened to transitions."""
+    cfg = self.config
+    obs_tm1 = normalization.normalize(obs_stats, rollout.obs)
+    obs_t = normalization.normalize(obs_stats, rollout.next_obs)
+    v_tm1 = self._value_net.apply(value_params, obs_tm1)
+    v_t = self._value_net.apply(value_params, obs_t)
+    not_terminated = 1.0 - rollout.termination
+    not_done = not_terminated * (1.0 - rollout.truncation)
+    advantages = losses.generalized_advantage_estimation(
+        r_t=rollout.reward * cfg.reward_scaling, discount_t=cfg.discount * not_terminated,
+        trace_t=cfg.discount * not_done, v_tm1=v_tm1, v_t=v_t, lambda_=cfg.gae_lambda)
+    returns = advantages + v_tm1
+    flat = lambda x: jnp.reshape(x, (-1,) + x.shape[2:])
+    batch = Batch(obs=flat(obs_tm1), raw_action=flat(rollout.raw_action),
+                  log_prob=flat(rollout.log_prob), advantage=flat(advantages),
+                  returns=flat(returns), value=flat(v_tm1))
+    metrics = {
+        "value_mean": jnp.mean(v_tm1),
+        "advantage_std": jnp.std(advantages),
+        "explained_variance": 1.0 - jnp.var(returns - v_tm1) / (jnp.var(returns) + 1e-8),
+    }
+    return batch, metrics
+
+  def _epoch(self, carry, batch: Batch, key: jax.Array):
+    """One shuffle of the batch into minibatches, one gradient step on each."""
+    cfg = self.config
+    perm_key, loss_key = jax.random.split(key)
+    perm = jax.random.permutation(perm_key, batch.advantage.shape[0])
+    chex.assert_shape(perm, (cfg.num_minibatches * cfg.minibatch_size,))
+    minibatches = jax.tree.map(
+        lambda x: jnp.reshape(x[perm], (cfg.num_minibatches, cfg.minibatch_size) + x.shape[1:]),
+        batch)
+    return jax.lax.scan(self._sgd_step, carry,
+                        (minibatches, jax.random.split(loss_key, cfg.num_minibatches)))
+
+  def _sgd_step(self, carry, xs):
+    params, opt_state = carry
+    minibatch, key = xs
+    grads, metrics = jax.grad(self._loss, has_aux=True)(params, minibatch, key)
+    updates, opt_state = self._optimizer.update(grads, opt_state, params)
+    params = optax.apply_updates(params, updates)
+    return (params, opt_state), {**metrics, "grad_norm": optax.global_norm(grads)}
+
+  def _loss(self, params: PPOParams, mb: Batch, key: jax.Array):
+    cfg = self.config
+    out = self._policy_net.apply(params.policy, mb.obs)
+    log_ratio = self._dist.log_prob(out, mb.raw_action) - mb.log_prob
+    advantages = (losses.normalize_advantages(mb.advantage) if cfg.normalize_advantage
+                  else mb.advantage)
+    policy_loss = losses.clipped_surrogate_loss(log_ratio, advantages, cfg.clipping_epsilon)
+    v_tm1 = self._value_net.apply(params.value, mb.obs)
+    value_loss = losses.value_loss(v_tm1, mb.returns, mb.value, cfg.value_clipping_epsilon)
+    entropy = jnp.mean(self._dist.entropy(out, key))
+    total = policy_loss + cfg.value_loss_coefficient * value_loss - cfg.entropy_cost * entropy
+    _, scale = self._dist.loc_scale(out)
+    return total, {
+        "total_loss": total,
+        "policy_loss": policy_loss,
+        "value_loss": value_loss,
+        "entropy": entropy,
+        "approx_kl": losses.approx_kl(jax.lax.stop_gradient(log_ratio)),
+        "clip_fraction": losses.clip_fraction(jax.lax.stop_gradient(log_ratio),
+                                              cfg.clipping_epsilon),
+        "policy_std": jnp.mean(scale),
+    }
+
+
+def build(env: BatchedEnv, config: PPOConfig) -> PPO:
+  return PPO(env, config)

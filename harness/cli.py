@@ -1,0 +1,144 @@
+"""``d4pg-bench``: list tasks, train, sweep, report and check.
+
+``train`` builds its flags from the typed config dataclasses (tyro): the harness's
+``RunConfig`` and the chosen algorithm's config, whose defaults are first resolved for the
+chosen task, so ``--help`` shows the values that will actually run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from typing import Sequence
+
+_USAGE = """usage: d4pg-bench COMMAND [ARGS]
+
+commands:
+  tasks    list the registered tasks, their backends, dimensions, support and group
+  train    train an algorithm on a task (d4pg-bench train --help)
+  report   turn run directories into figures, tables and an HTML page
+  check    check run directories against regression thresholds
+"""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+  argv = list(sys.argv[1:] if argv is None else argv)
+  if not argv or argv[0] in ("-h", "--help"):
+    print(_USAGE)
+    return 0
+  command, rest = argv[0], argv[1:]
+  commands = {"tasks": tasks_main, "train": train_main, "report": _report, "check": _check}
+  if command not in commands:
+    from tasks.registry import choose
+    return _fail(lambda: choose("command", command, commands))
+  return commands[command](rest)
+
+
+def _fail(fn) -> int:
+  try:
+    fn()
+  except (ValueError, FileExistsError, RuntimeError, OSError) as e:
+    print(f"d4pg-bench: error: {e}", file=sys.stderr)
+    return 2
+  return 0
+
+
+def tasks_main(argv: Sequence[str]) -> int:
+  from tasks.registry import REGISTRY
+  rows = [("task", "backends", "|A|", "|S|", "|X|", "support", "group", "atoms", "")]
+  for t in REGISTRY.values():
+    backends = ",".join(t.backends) if t.available else "-"
+    note = f"not available yet: {t.unavailable_reason}" if not t.available else ""
+    rows.append((t.name, backends, str(t.action_size), str(t.state_size),
+                 str(t.observation_size), f"[{t.support[0]:g}, {t.support[1]:g}]", t.group,
+                 str(t.num_atoms), note))
+  widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
+  for r in rows:
+    print("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1])
+  return 0
+
+
+def _peek(argv: Sequence[str], flag: str, default: str) -> str:
+  """The value of ``--flag X`` or ``--flag=X`` in argv, before the full parse."""
+  for i, a in enumerate(argv):
+    if a == flag and i + 1 < len(argv):
+      return argv[i + 1]
+    if a.startswith(flag + "="):
+      return a.split("=", 1)[1]
+  return default
+
+
+def train_main(argv: Sequence[str]) -> int:
+  import tyro
+
+  from algorithms.registry import get_algorithm
+  from harness.config import RunConfig
+  from tasks import get_task
+
+  resume = _peek(argv, "--resume", "")
+  if resume:
+    return _fail(lambda: _resume(resume))
+  defaults = RunConfig()
+  algo, task = _peek(argv, "--algo", defaults.algo), _peek(argv, "--task", defaults.task)
+  try:
+    entry, spec = get_algorithm(algo), get_task(task)
+    algo_defaults = entry.defaults(spec)
+  except ValueError as e:
+    print(f"d4pg-bench: error: {e}", file=sys.stderr)
+    return 2
+
+  # Built at run time: the algorithm's config class depends on --algo.
+  TrainArgs = dataclasses.make_dataclass(
+      "TrainArgs", [("run", RunConfig), ("algo_config", entry.config_cls)], frozen=True)
+
+  try:
+    args = tyro.cli(TrainArgs, args=list(argv), prog="d4pg-bench train",
+                    default=TrainArgs(run=dataclasses.replace(defaults, algo=algo, task=task),
+                                      algo_config=algo_defaults),
+                    config=(tyro.conf.OmitArgPrefixes,))
+  except ValueError as e:  # a config's own check (e.g. v_min >= v_max)
+    print(f"d4pg-bench: error: {e}", file=sys.stderr)
+    return 2
+  return _fail(lambda: _train(args.run, args.algo_config))
+
+
+def _train(run, algo_config) -> None:
+  from harness.train import Experiment, resolve, train
+  resolve(run)  # validates task, backend and algorithm before any work
+  dirs = train(Experiment(run=run, algo_config=algo_config))
+  for d in dirs:
+    print(d)
+
+
+def _resume(run_dir: str) -> None:
+  import pathlib
+
+  from algorithms.registry import get_algorithm
+  from harness import logs
+  from harness.config import RunConfig
+  from harness.train import Experiment, train
+
+  d = pathlib.Path(run_dir)
+  config = logs.read_json(d / logs.CONFIG)
+  fields = {f.name for f in dataclasses.fields(RunConfig)}
+  run = RunConfig(**{k: v for k, v in config["run"].items() if k in fields},
+                  seed=config["seed"], seeds=1, out=str(d.parent))
+  cls = get_algorithm(config["algo"]).config_cls
+  algo_config = cls(**{k: tuple(v) if isinstance(v, list) else v
+                       for k, v in config["algo_config"].items()})
+  for path in train(Experiment(run=run, algo_config=algo_config), resume=True):
+    print(path)
+
+
+def _report(argv: Sequence[str]) -> int:
+  from reports.report import report_main
+  return report_main(list(argv))
+
+
+def _check(argv: Sequence[str]) -> int:
+  from reports.check import check_main
+  return check_main(list(argv))
+
+
+if __name__ == "__main__":
+  sys.exit(main())

@@ -1,0 +1,65 @@
+"""What a run is: the harness's own settings, beside the algorithm's config."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+  """One experiment: an algorithm on a task and backend, for one or more seeds."""
+
+  algo: str = "d4pg"
+  """Algorithm or named variant: d4pg, d3pg, ddpg, ppo, random."""
+  task: str = "cartpole_swingup"
+  """Task name (``d4pg-bench tasks`` lists them)."""
+  backend: str = "mjx"
+  """Physics backend: mjx (MJX, impl=jax), warp (MuJoCo Warp) or brax."""
+  seed: int = 0
+  """First seed; seeds ``seed .. seed + seeds - 1`` are run."""
+  seeds: int = 1
+  """Number of seeds."""
+  vmap_seeds: bool = True
+  """Run all seeds in one compiled program (vmap); off runs them one after another."""
+  env_steps: int = 100_000
+  """Budget in actor steps (env steps summed over parallel envs), per seed."""
+  minutes: float = 0.0
+  """Wall-clock budget in minutes of training time (0: none); the run stops at whichever comes first."""
+  eval_every: int = 20_000
+  """Actor steps between evaluations of the deterministic policy (also at the end)."""
+  eval_envs: int = 10
+  """Parallel evaluation episodes (full episodes, no exploration noise)."""
+  log_every: int = 0
+  """Actor steps between training-metric lines (0: at each evaluation only)."""
+  checkpoint_every: int = 0
+  """Actor steps between checkpoints (0: at each evaluation)."""
+  checkpoint_replay: bool = True
+  """Include the replay table in checkpoints; without it a resumed run refills its table."""
+  out: str = "runs"
+  """Directory that holds the run directories."""
+  name: str = ""
+  """Variant name for logs and figures (default: the algorithm name)."""
+  benchmark: str = ""
+  """Benchmark this run belongs to (threshold checks match on it)."""
+  progress: Literal["auto", "bar", "plain", "none"] = "auto"
+  """Progress display: a bar on a terminal, plain lines otherwise."""
+
+  def __post_init__(self):
+    if self.seeds < 1:
+      raise ValueError(f"seeds must be >= 1, got {self.seeds}")
+    if self.env_steps <= 0:
+      raise ValueError(f"env_steps must be > 0, got {self.env_steps}")
+    if self.minutes < 0:
+      raise ValueError(f"minutes must be >= 0, got {self.minutes}")
+    if self.eval_every <= 0 or self.eval_envs < 1:
+      raise ValueError("eval_every must be > 0 and eval_envs >= 1")
+    if self.log_every < 0 or self.checkpoint_every < 0:
+      raise ValueError("log_every and checkpoint_every must be >= 0")
+
+  @property
+  def variant(self) -> str:
+    return self.name or self.algo
+
+  def run_name(self, seed: int) -> str:
+    return f"{self.task}-{self.backend}-{self.variant}-seed{seed}"

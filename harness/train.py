@@ -1,0 +1,355 @@
+"""The experiment loop: compile (timed apart), iterate, evaluate, log, checkpoint, resume.
+
+All seeds of a run share one compiled program (``vmap`` over a leading seed axis) unless
+``vmap_seeds`` is off. Each seed still gets its own run directory, log and checkpoint, so
+reports and resume see independent runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import pathlib
+import signal
+import time
+from typing import Any, Callable, Iterator
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from algorithms.registry import get_algorithm
+from harness import checkpoint, logs
+from harness.config import RunConfig
+from harness.evaluation import evaluate
+from harness.meta import meta as make_meta
+from harness.progress import Progress
+from tasks import get_task, make_env
+from tasks.registry import check_backend
+
+ProgressFn = Callable[[int, dict[str, Any]], None]
+"""Called with (seed, metrics line) each time a line is logged (Brax's progress_fn)."""
+
+
+class Interrupted(RuntimeError):
+  """SIGINT or SIGTERM stopped the run at an iteration boundary, after a checkpoint."""
+
+
+class NonFiniteError(RuntimeError):
+  """A loss or parameter stopped being finite; the last good checkpoint is kept."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+  """A resolved experiment: the run settings and the algorithm config, both immutable."""
+  run: RunConfig
+  algo_config: Any
+
+  def config_json(self, seed: int) -> dict[str, Any]:
+    run = {k: v for k, v in dataclasses.asdict(self.run).items() if k not in ("seed", "seeds")}
+    return {"schema_version": logs.SCHEMA_VERSION, "algo": self.run.algo,
+            "variant": self.run.variant, "task": self.run.task, "backend": self.run.backend,
+            "seed": seed, "benchmark": self.run.benchmark,
+            "algo_config": dataclasses.asdict(self.algo_config), "run": run}
+
+
+_IDENTITY = ("algo", "variant", "task", "backend", "seed", "algo_config")
+"""Config keys that must match for a run directory to be resumed (budgets may change)."""
+
+
+def resolve(run: RunConfig, overrides: dict[str, Any] | None = None) -> Experiment:
+  """Applies the task's defaults for the algorithm, then the user's overrides, once."""
+  entry = get_algorithm(run.algo)
+  spec = get_task(run.task)
+  check_backend(spec, run.backend)
+  config = dataclasses.replace(entry.defaults(spec), **(overrides or {}))
+  return Experiment(run=run, algo_config=config)
+
+
+def train(exp: Experiment, *, resume: bool = False,
+          progress_fn: ProgressFn | None = None) -> list[pathlib.Path]:
+  """Runs ``exp`` for every seed; returns the run directories written."""
+  run = exp.run
+  seeds = list(range(run.seed, run.seed + run.seeds))
+  groups = [seeds] if run.vmap_seeds else [[s] for s in seeds]
+  dirs = []
+  for group in groups:
+    dirs += _train_group(exp, group, resume, progress_fn)
+  return dirs
+
+
+def _train_group(exp: Experiment, seeds: list[int], resume: bool,
+                 progress_fn: ProgressFn | None) -> list[pathlib.Path]:
+  run = exp.run
+  out = pathlib.Path(run.out)
+  dirs = [out / run.run_name(s) for s in seeds]
+  for d, s in zip(dirs, seeds):
+    _prepare_dir(d, exp.config_json(s), resume)
+
+  env = make_env(get_task(run.task), run.backend)
+  algo = get_algorithm(run.algo).build(env, exp.algo_config)
+  if run.algo in ("d4pg", "d3pg", "ddpg"):
+    algo = dataclasses.replace(algo, name=run.algo)
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
+  init = jax.jit(jax.vmap(algo.init))
+  step = jax.jit(jax.vmap(algo.train_iteration), donate_argnums=0)
+  eval_fn = jax.jit(jax.vmap(lambda p, k: evaluate(env, algo.policy, p, k, run.eval_envs)))
+
+  t0 = time.perf_counter()
+  state = init(keys)
+  start_iteration = 0
+  if resume and all((d / checkpoint.FILE).is_file() for d in dirs):
+    state, start_iteration = _load_group(dirs, state)
+  compiled = step.lower(state).compile()
+  compile_s = time.perf_counter() - t0
+  # Evaluation compiles on first use; its compile time is counted apart from eval_s.
+  t1 = time.perf_counter()
+  eval_compiled = eval_fn.lower(jax.vmap(algo.policy_params)(state), keys).compile()
+  compile_s += time.perf_counter() - t1
+
+  for d in dirs:
+    status = logs.read_json(d / logs.META) if resume and (d / logs.META).exists() else None
+    meta = make_meta(run.backend)
+    if status:  # keep the original start, add this resumption
+      meta["start_time"] = status.get("start_time", meta["start_time"])
+      meta["resumed"] = status.get("resumed", 0) + 1
+    logs.write_json_atomic(d / logs.META, meta)
+
+  loop = _Loop(exp, algo, dirs, seeds, compiled, eval_compiled, compile_s, progress_fn)
+  try:
+    with _stop_on_signals() as stop:
+      loop.run(state, start_iteration, stop)
+  except BaseException as e:
+    status = "interrupted" if isinstance(e, (Interrupted, KeyboardInterrupt)) else "failed"
+    for d in dirs:
+      _set_status(d, status, error=str(e))
+    raise
+  for d in dirs:
+    _set_status(d, "finished")
+  return dirs
+
+
+@dataclasses.dataclass
+class _Loop:
+  exp: Experiment
+  algo: Any
+  dirs: list[pathlib.Path]
+  seeds: list[int]
+  step: Any
+  eval_fn: Any
+  compile_s: float
+  progress_fn: ProgressFn | None
+  wall_clock_s: float = 0.0
+  eval_s: float = 0.0
+
+  def run(self, state, iteration: int, stop) -> None:
+    run, per_iter = self.exp.run, self.algo.steps_per_iteration
+    total_iters = math.ceil(run.env_steps / per_iter)
+    self._restore_clock(iteration)
+    progress = Progress(run.progress, total_iters * per_iter,
+                        f"{run.variant} {run.task} seeds {self.seeds[0]}..{self.seeds[-1]}")
+    progress.message(f"compiled in {self.compile_s:.1f} s; {per_iter} actor steps/iteration")
+    pending: list[dict] = []
+    last_log = (iteration, self.wall_clock_s, 0)
+    try:
+      tic = time.perf_counter()
+      while iteration < total_iters:
+        if run.minutes and self.wall_clock_s + time.perf_counter() - tic >= run.minutes * 60:
+          break
+        state, metrics = self.step(state)
+        pending.append(metrics)
+        iteration += 1
+        steps = iteration * per_iter
+        done = iteration == total_iters
+        if stop() or done or self._due(iteration, per_iter):
+          jax.block_until_ready(state)
+          self.wall_clock_s += time.perf_counter() - tic
+          train_metrics = _mean_metrics(pending)
+          pending = []
+          self._check_finite(train_metrics, state, steps)
+          evaluate_now = done or stop() or _crossed(iteration, per_iter, run.eval_every)
+          eval_result = self._evaluate(state, iteration) if evaluate_now else None
+          d_iter, d_wall = iteration - last_log[0], self.wall_clock_s - last_log[1]
+          rates = {"env_steps_per_s": d_iter * per_iter / max(d_wall, 1e-9),
+                   "updates_per_s": _learner_rate(state, last_log[2], d_wall)}
+          last_log = (iteration, self.wall_clock_s, _learner_steps(state))
+          lines = self._write_lines(state, steps, train_metrics, eval_result, rates)
+          if evaluate_now or _crossed(iteration, per_iter, run.checkpoint_every):
+            self._checkpoint(state, iteration)
+          progress.update(steps, _info(lines[0], rates), line=True)
+          if stop():
+            raise Interrupted(
+                f"interrupted at {steps} actor steps; resume with: d4pg-bench train --resume "
+                f"{self.dirs[0]}")
+          tic = time.perf_counter()
+        else:
+          progress.update(steps, "")
+      if iteration < total_iters:  # the wall-clock budget ended the run
+        jax.block_until_ready(state)
+        self._write_lines(state, iteration * per_iter, _mean_metrics(pending),
+                          self._evaluate(state, iteration), {})
+        self._checkpoint(state, iteration)
+    finally:
+      progress.close()
+
+  def _due(self, iteration: int, per_iter: int) -> bool:
+    run = self.exp.run
+    return any(_crossed(iteration, per_iter, every)
+               for every in (run.eval_every, run.log_every, run.checkpoint_every))
+
+  def _restore_clock(self, iteration: int) -> None:
+    """On resume, continue the cumulative clocks from the last logged line."""
+    if iteration == 0:
+      return
+    last = logs.read_metrics(self.dirs[0] / logs.METRICS)
+    last = [r for r in last if r["actor_steps"] <= iteration * self.algo.steps_per_iteration]
+    if last:
+      self.wall_clock_s = last[-1]["wall_clock_s"]
+      self.eval_s = last[-1].get("eval_s", 0.0)
+    for d in self.dirs:  # drop lines written after the checkpoint, so the log has no repeats
+      rows = [r for r in logs.read_metrics(d / logs.METRICS)
+              if r["actor_steps"] <= iteration * self.algo.steps_per_iteration]
+      tmp = d / (logs.METRICS + ".tmp")
+      tmp.write_text("".join(logs.json_line(r) + "\n" for r in rows))
+      tmp.replace(d / logs.METRICS)
+
+  def _evaluate(self, state, iteration: int):
+    t = time.perf_counter()
+    keys = jnp.stack([jax.random.fold_in(jax.random.PRNGKey(s), 10_000_019 + iteration)
+                      for s in self.seeds])
+    result = jax.device_get(self.eval_fn(jax.vmap(self.algo.policy_params)(state), keys))
+    self.eval_s += time.perf_counter() - t
+    return result
+
+  def _write_lines(self, state, steps, train_metrics, eval_result, rates) -> list[dict]:
+    learner = np.asarray(jax.device_get(state.learner_steps))
+    lines = []
+    for i, d in enumerate(self.dirs):
+      line = {"actor_steps": int(steps), "learner_steps": int(learner[i]),
+              "wall_clock_s": self.wall_clock_s, "compile_s": self.compile_s,
+              "eval_s": self.eval_s, **rates,
+              **{f"train/{k}": _finite_or_none(v[i]) for k, v in train_metrics.items()}}
+      if eval_result is not None:
+        r = np.asarray(eval_result.returns[i])
+        line.update(eval_return_mean=float(r.mean()), eval_return_std=float(r.std()),
+                    eval_return_count=int(r.size))
+      logs.append_jsonl(d / logs.METRICS, line)
+      if self.progress_fn:
+        self.progress_fn(self.seeds[i], line)
+      lines.append(line)
+    return lines
+
+  def _checkpoint(self, state, iteration: int) -> None:
+    host = jax.device_get(state)
+    for i, d in enumerate(self.dirs):
+      checkpoint.save(d, jax.tree.map(lambda x: x[i], host), iteration=iteration,
+                      with_replay=self.exp.run.checkpoint_replay)
+
+  def _check_finite(self, train_metrics, state, steps) -> None:
+    for k, v in train_metrics.items():
+      if k.endswith("loss") and not np.all(np.isfinite(v)):
+        raise NonFiniteError(f"non-finite train/{k} at actor step {steps}; the last good "
+                             f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+    params = jax.vmap(self.algo.policy_params)(state)
+    if not all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree.leaves(params)):
+      raise NonFiniteError(f"non-finite policy parameters at actor step {steps}; the last good "
+                           f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+
+
+def _load_group(dirs, template):
+  states, iterations = [], set()
+  for i, d in enumerate(dirs):
+    s, it = checkpoint.load(d, jax.tree.map(lambda x: np.asarray(x[i]), template))
+    states.append(s)
+    iterations.add(it)
+  if len(iterations) != 1:
+    raise checkpoint.CheckpointError(f"seeds of {dirs[0].parent} stopped at different "
+                                     f"iterations {sorted(iterations)}: resume them one by one")
+  return jax.tree.map(lambda *x: jnp.stack(x), *states), iterations.pop()
+
+
+def _prepare_dir(d: pathlib.Path, config: dict, resume: bool) -> None:
+  if (d / logs.CONFIG).exists():
+    old = logs.read_json(d / logs.CONFIG)
+    if not resume:
+      raise FileExistsError(f"{d} already holds a run; pass --resume to continue it or "
+                            "choose another --out")
+    diff = [k for k in _IDENTITY if old.get(k) != config.get(k)]
+    if diff:
+      raise ValueError(f"{d} belongs to another config (differs in {', '.join(diff)}); "
+                       "resume it with its own settings or choose another --out")
+  d.mkdir(parents=True, exist_ok=True)
+  logs.write_json_atomic(d / logs.CONFIG, config)
+  (d / logs.METRICS).touch()
+
+
+def _set_status(d: pathlib.Path, status: str, error: str = "") -> None:
+  meta = logs.read_json(d / logs.META)
+  meta["status"] = status
+  if error:
+    meta["error"] = error
+  logs.write_json_atomic(d / logs.META, meta)
+
+
+def _crossed(iteration: int, per_iter: int, every: int) -> bool:
+  """Whether this iteration's actor steps crossed a multiple of ``every``."""
+  return every > 0 and (iteration * per_iter) // every > ((iteration - 1) * per_iter) // every
+
+
+def _mean_metrics(pending: list[dict]) -> dict[str, np.ndarray]:
+  """Per-seed mean of each metric over the iterations since the last line (NaNs skipped)."""
+  if not pending:
+    return {}
+  host = jax.device_get(pending)
+  with np.errstate(invalid="ignore"), _quiet():
+    return {k: np.nanmean(np.stack([np.asarray(m[k], np.float64) for m in host]), axis=0)
+            for k in host[0]}
+
+
+@contextlib.contextmanager
+def _quiet():
+  import warnings
+  with warnings.catch_warnings():
+    warnings.simplefilter("ignore", RuntimeWarning)
+    yield
+
+
+def _finite_or_none(x) -> float | None:
+  x = float(x)
+  return x if math.isfinite(x) else None
+
+
+def _learner_steps(state) -> int:
+  return int(np.sum(jax.device_get(state.learner_steps)))
+
+
+def _learner_rate(state, last: int, seconds: float) -> float:
+  return (_learner_steps(state) - last) / max(seconds, 1e-9)
+
+
+def _info(line: dict, rates: dict) -> str:
+  ret = line.get("eval_return_mean")
+  parts = [f"{rates.get('env_steps_per_s', 0):,.0f} steps/s"]
+  if ret is not None:
+    parts.insert(0, f"eval {ret:.1f}")
+  return "  ".join(parts)
+
+
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[Callable[[], bool]]:
+  """SIGINT / SIGTERM set a flag that the loop reads at the next iteration boundary."""
+  flag = {"stop": False}
+
+  def handler(signum, frame):
+    del frame
+    if flag["stop"]:  # a second signal: stop at once
+      raise KeyboardInterrupt
+    flag["stop"] = True
+
+  old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+  try:
+    yield lambda: flag["stop"]
+  finally:
+    for s, h in old.items():
+      signal.signal(s, h)

@@ -1,0 +1,196 @@
+"""``check RUNS... --thresholds thresholds.toml [--section cpu|gpu]``: regression bounds.
+
+``thresholds.toml`` has sections ``[[cpu]]`` and ``[[gpu]]``, each a list of entries::
+
+  benchmark = "quick"        # matches config["benchmark"]; runs that record none match any
+  task = "cartpole_swingup"
+  variant = "d4pg"
+  metric = "eval_return_at"  # or "time_to_return"
+  budget_actor_steps = 100000  # eval_return_at: or budget_wall_clock_s
+  return_threshold = 800       # time_to_return
+  bound = 150
+  direction = "min"          # min: value >= bound; max: value <= bound
+
+A section matches runs by device: ``cpu`` runs whose meta device is "cpu", ``gpu`` the rest,
+since one bound cannot hold on both. Exit status: 0 all pass, 1 a bound failed, 2 a threshold
+matched no runs (or bad input).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import pathlib
+import sys
+import tomllib
+from typing import Any, Sequence
+
+import numpy as np
+
+from harness.logs import LogFormatError
+from reports import stats
+from reports.runs import Run, load_runs, mean_curve, return_at_budget
+
+SECTIONS = ("cpu", "gpu")
+METRICS = ("eval_return_at", "time_to_return")
+_BUDGETS = {"budget_actor_steps": "actor_steps", "budget_wall_clock_s": "wall_clock_s"}
+
+
+class ThresholdError(ValueError):
+  """A thresholds file entry that is missing a field or has an unknown value."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+  section: str
+  entry: dict[str, Any]
+  value: float | None  # None: no runs matched or none reached the budget
+  seeds: str
+  passed: bool
+  message: str = ""
+
+
+def load_thresholds(path) -> dict[str, list[dict[str, Any]]]:
+  """Parses and validates the file; raises ThresholdError naming the bad entry."""
+  path = pathlib.Path(path)
+  try:
+    data = tomllib.loads(path.read_text())
+  except (OSError, tomllib.TOMLDecodeError) as e:
+    raise ThresholdError(f"{path}: {e}") from None
+  unknown = set(data) - set(SECTIONS)
+  if unknown:
+    raise ThresholdError(f"{path}: unknown section(s) {', '.join(sorted(unknown))}; "
+                         f"valid: {', '.join(SECTIONS)}")
+  for section in SECTIONS:
+    for i, entry in enumerate(data.get(section, []), start=1):
+      _validate(entry, f"{path}: [[{section}]] entry {i}")
+  return {s: list(data.get(s, [])) for s in SECTIONS}
+
+
+def _validate(e: dict[str, Any], where: str) -> None:
+  for key in ("benchmark", "task", "variant", "metric", "bound", "direction"):
+    if key not in e:
+      raise ThresholdError(f"{where}: missing '{key}'")
+  if e["metric"] not in METRICS:
+    raise ThresholdError(f"{where}: metric '{e['metric']}'; valid: {', '.join(METRICS)}")
+  if e["direction"] not in ("min", "max"):
+    raise ThresholdError(f"{where}: direction '{e['direction']}'; valid: min, max")
+  if e["metric"] == "eval_return_at" and sum(k in e for k in _BUDGETS) != 1:
+    raise ThresholdError(f"{where}: eval_return_at needs exactly one of {', '.join(_BUDGETS)}")
+  if e["metric"] == "time_to_return" and "return_threshold" not in e:
+    raise ThresholdError(f"{where}: time_to_return needs 'return_threshold'")
+
+
+def device_section(run: Run) -> str:
+  return "cpu" if run.device.lower() == "cpu" else "gpu"
+
+
+def matching_runs(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> list[Run]:
+  return [r for r in runs if device_section(r) == section and r.task == entry["task"]
+          and r.variant == entry["variant"]
+          and (r.benchmark is None or r.benchmark == entry["benchmark"])]
+
+
+def metric_value(runs: Sequence[Run], entry: dict[str, Any]) -> tuple[float, str]:
+  """(value, "k/n seeds") of the entry's metric over ``runs``."""
+  if entry["metric"] == "eval_return_at":
+    key = next(k for k in _BUDGETS if k in entry)
+    vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key])) for r in runs])
+    ok = np.isfinite(vals)
+    return (float(vals[ok].mean()) if ok.any() else float("nan")), f"{ok.sum()}/{len(runs)}"
+  t = stats.first_crossing(*mean_curve(list(runs), "wall_clock_s"),
+                           float(entry["return_threshold"]))
+  return (t if math.isfinite(t) else math.inf), f"{len(runs)}/{len(runs)}"
+
+
+def evaluate(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> Outcome:
+  matched = matching_runs(runs, section, entry)
+  if not matched:
+    return Outcome(section, entry, None, "0/0", False,
+                   f"no matching runs ({section} device, benchmark {entry['benchmark']}, "
+                   f"task {entry['task']}, variant {entry['variant']})")
+  value, seeds = metric_value(matched, entry)
+  if math.isnan(value):
+    return Outcome(section, entry, None, seeds, False,
+                   "no matching run reached the budget (unfinished, or no evaluation before it)")
+  bound = float(entry["bound"])
+  passed = value >= bound if entry["direction"] == "min" else value <= bound
+  return Outcome(section, entry, value, seeds, passed)
+
+
+def _describe(entry: dict[str, Any]) -> str:
+  if entry["metric"] == "time_to_return":
+    return f"time_to_return({entry['return_threshold']})"
+  key = next(k for k in _BUDGETS if k in entry)
+  return f"eval_return_at({key.removeprefix('budget_')}={entry[key]})"
+
+
+def format_table(outcomes: Sequence[Outcome]) -> str:
+  header = ["section", "benchmark", "task", "variant", "metric", "value", "bound", "seeds",
+            "result"]
+  rows = []
+  for o in outcomes:
+    e = o.entry
+    op = ">=" if e["direction"] == "min" else "<="
+    value = "–" if o.value is None else f"{o.value:.1f}"
+    result = "PASS" if o.passed else ("FAIL" if o.value is not None else "MISSING")
+    rows.append([o.section, str(e["benchmark"]), e["task"], e["variant"], _describe(e), value,
+                 f"{op} {e['bound']}", o.seeds, result + (f": {o.message}" if o.message else "")])
+  widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+  fmt = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()
+  return "\n".join([fmt(header), fmt(["-" * w for w in widths]), *map(fmt, rows)])
+
+
+def run_checks(runs: Sequence[Run], thresholds: dict[str, list[dict]],
+               section: str | None = None) -> tuple[list[Outcome], list[str]]:
+  """Outcomes, and notes on sections skipped.
+
+  With no ``section``, a section is checked only if some run was on its kind of device, so
+  one thresholds file serves both CPU CI and GPU machines.
+  """
+  notes = []
+  if section is not None:
+    sections = [section]
+  else:
+    present = {device_section(r) for r in runs}
+    sections = [s for s in SECTIONS if s in present]
+    notes += [f"section {s}: skipped (no {s} runs)" for s in SECTIONS
+              if s not in present and thresholds.get(s)]
+  outcomes = [evaluate(runs, s, e) for s in sections for e in thresholds.get(s, [])]
+  return outcomes, notes
+
+
+def check_main(argv: list[str] | None = None) -> int:
+  """Prints a pass/fail table; 0 all pass, 1 a bound failed, 2 missing runs or bad input."""
+  p = argparse.ArgumentParser(prog="check", description=__doc__.splitlines()[0])
+  p.add_argument("runs", nargs="+", help="run directories or folders holding them")
+  p.add_argument("--thresholds", required=True, help="thresholds.toml")
+  p.add_argument("--section", choices=SECTIONS, help="check only this section")
+  args = p.parse_args(argv)
+  try:
+    thresholds = load_thresholds(args.thresholds)
+    runs = load_runs(args.runs)
+  except (ThresholdError, LogFormatError) as e:
+    print(f"check: {e}", file=sys.stderr)
+    return 2
+  outcomes, notes = run_checks(runs, thresholds, args.section)
+  for n in notes:
+    print(n)
+  if not outcomes:
+    print(f"check: no thresholds to check in {args.thresholds}"
+          + (f" section {args.section}" if args.section else ""), file=sys.stderr)
+    return 2
+  print(format_table(outcomes))
+  missing = [o for o in outcomes if o.value is None]
+  for o in missing:
+    print(f"check: {o.entry['task']}/{o.entry['variant']}: {o.message}", file=sys.stderr)
+  if missing:
+    return 2
+  return 0 if all(o.passed for o in outcomes) else 1
+
+
+main = check_main
+
+if __name__ == "__main__":
+  sys.exit(check_main())

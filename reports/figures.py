@@ -1,0 +1,184 @@
+"""Figures laid out like the D4PG paper's: one panel per task, one line per variant.
+
+A *layout* is a small function ``runs -> list[(name, Figure)]``; ``LAYOUTS`` lists those the
+report draws. Manipulation and parkour layouts will be further entries there.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+from typing import Callable, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # reports run headless (CI, device machines)
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+import numpy as np  # noqa: E402
+
+from reports import stats  # noqa: E402
+from reports.runs import X_LABELS, Run, group_by  # noqa: E402
+
+GRID_POINTS = 200
+_PURPLES = {True: "#4b0082", False: "#a57fd0"}   # prioritized: dark, uniform: light
+_ORANGES = {True: "#c75000", False: "#f5a05a"}   # D3PG (non-distributional critic)
+_OTHER = plt.get_cmap("tab10").colors
+_FIXED = {
+    "ddpg": dict(color="black", linestyle=":", linewidth=1.5),
+    "ppo": dict(color="#2a7f62", linestyle="-.", linewidth=1.5),
+    "brax_ppo": dict(color="#7f7f7f", linestyle="-.", linewidth=1.2),
+    "brax_sac": dict(color="#7f7f7f", linestyle=(0, (5, 1, 1, 1)), linewidth=1.2),
+    "random": dict(color="#bbbbbb", linestyle=":", linewidth=1.0),
+}
+
+
+def variant_style(run: Run, fallback_index: int = 0) -> dict:
+  """Line style of a run's variant: the paper's conventions, a tab10 cycle otherwise.
+
+  D4PG purple, D3PG orange; N=5 solid, N=1 dashed; prioritized dark, uniform light; the
+  headline ``d4pg`` variant bold. DDPG dotted black.
+  """
+  if run.algo in _FIXED:
+    return dict(_FIXED[run.algo])
+  if run.algo in ("d4pg", "d3pg"):
+    cfg = run.algo_config
+    shades = _PURPLES if run.algo == "d4pg" else _ORANGES
+    style = dict(color=shades[bool(cfg.get("prioritized", True))],
+                 linestyle="--" if int(cfg.get("n_step") or 5) == 1 else "-",
+                 linewidth=1.5)
+    if run.algo == "d4pg" and run.variant == "d4pg":
+      style["linewidth"] = 2.8
+    return style
+  return dict(color=_OTHER[fallback_index % len(_OTHER)], linestyle="-", linewidth=1.5)
+
+
+def _status_suffix(runs: Sequence[Run]) -> str:
+  unfinished = sorted({r.status for r in runs if not r.finished})
+  if not unfinished:
+    return ""
+  return " (running)" if "running" in unfinished else f" ({', '.join(unfinished)})"
+
+
+def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable, seed: int = 0):
+  """Draws one task: mean over seeds, a 95 % band, and a marker where unfinished runs stop."""
+  xs = [r.evals(x_key)[0] for rs in groups.values() for r in rs]
+  x_max = max((x.max() for x in xs if x.size), default=0.0)
+  lo = min((x.min() for x in xs if x.size), default=0.0)
+  # The evaluation points themselves join the grid so that a run evaluated once still shows.
+  grid = np.unique(np.concatenate([np.linspace(min(lo, 0.0), x_max, GRID_POINTS), *xs]))
+  for i, (label, runs) in enumerate(groups.items()):
+    style = style_of(runs[0], i)
+    curves = [r.evals(x_key) for r in runs]
+    ys = np.stack([stats.interpolate(x, y, grid) for x, y in curves])
+    mean, band_lo, band_hi, count = stats.curve_band(ys, seed=seed)
+    # Where some seeds have stopped, the mean is over fewer of them and can jump; draw that
+    # stretch faint rather than hide it (it is where unfinished runs are still going).
+    full = np.where(count == len(runs), mean, np.nan)
+    ax.plot(grid, full, label=label + _status_suffix(runs), **style)
+    partial = np.where((count > 0) & (count < len(runs)), mean, np.nan)
+    edge = np.flatnonzero(count == len(runs))
+    if edge.size and edge[-1] + 1 < grid.size:
+      partial[edge[-1]] = mean[edge[-1]]  # join the faint stretch onto the solid one
+    ax.plot(grid, partial, alpha=0.4, **style)
+    ax.fill_between(grid, band_lo, band_hi, color=style["color"], alpha=0.18, linewidth=0)
+    for r, (x, y) in zip(runs, curves):
+      if not r.finished and x.size:
+        ax.plot(x[-1], y[-1], marker="o", markersize=5, color=style["color"],
+                markeredgecolor="white", linestyle="none")
+  ax.set_xlabel(X_LABELS.get(x_key, x_key))
+  if x_key == "actor_steps":
+    ax.xaxis.set_major_formatter(matplotlib.ticker.EngFormatter(sep=""))  # 100k, not 100000
+  ax.grid(alpha=0.3)
+
+
+def return_grid(runs: Sequence[Run], x_key: str, title: str, group_key: str = "variant",
+                style_of: Callable | None = None, label_of: Callable | None = None,
+                seed: int = 0):
+  """One panel per task, one line per group (variant by default), eval return vs ``x_key``."""
+  by_task = group_by(runs, "task")
+  n = max(len(by_task), 1)
+  cols = min(n, 4)
+  rows = math.ceil(n / cols)
+  fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.2 * rows + 0.8), squeeze=False)
+  label_of = label_of or (lambda r: str(getattr(r, group_key)))
+  handles = {}
+  for ax, ((task,), task_runs) in zip(axes.flat, by_task.items()):
+    groups: dict[str, list[Run]] = {}
+    for r in sorted(task_runs, key=lambda r: (label_of(r), str(r.seed))):
+      groups.setdefault(label_of(r), []).append(r)
+    _panel(ax, groups, x_key, style_of or variant_style, seed=seed)
+    ax.set_title(task)
+    for h, lab in zip(*ax.get_legend_handles_labels()):
+      handles.setdefault(lab, h)
+  for ax in list(axes.flat)[len(by_task):]:
+    ax.set_visible(False)
+  axes[0, 0].set_ylabel("evaluation return")
+  if handles:
+    fig.legend(list(handles.values()), list(handles.keys()), loc="lower center",
+               ncol=min(len(handles), 5), frameon=False, fontsize=8)
+  fig.suptitle(title)
+  fig.tight_layout(rect=(0, 0.04 + 0.03 * math.ceil(len(handles) / 5), 1, 1))
+  return fig
+
+
+# --- layouts ---------------------------------------------------------------------------------
+
+def control_suite(runs: Sequence[Run]) -> list[tuple[str, object]]:
+  """The paper's control-suite figure, against wall-clock time and against actor steps."""
+  if not runs:
+    return []
+  return [(f"returns_vs_{k}", return_grid(runs, k, f"Evaluation return vs {X_LABELS[k]}"))
+          for k in ("wall_clock_s", "actor_steps")]
+
+
+def _critic(r: Run) -> str:
+  return str(r.algo_config.get("critic", "categorical"))
+
+
+def critic_comparison(runs: Sequence[Run]) -> list[tuple[str, object]]:
+  """Mixture of Gaussians vs categorical D4PG critic, drawn only when both were run."""
+  d4pg = [r for r in runs if r.algo == "d4pg"]
+  critics = {_critic(r) for r in d4pg}
+  if not {"categorical", "mixture_of_gaussians"} <= critics:
+    return []
+  colours = {"categorical": "#4b0082", "mixture_of_gaussians": "#1f77b4", "scalar": "#c75000"}
+  style = lambda r, i: dict(color=colours.get(_critic(r), _OTHER[i % 10]), linestyle="-",
+                            linewidth=1.8)
+  fig = return_grid(d4pg, "actor_steps", "D4PG critic: mixture of Gaussians vs categorical",
+                    style_of=style, label_of=lambda r: f"{r.variant} [{_critic(r)}]")
+  return [("critic_comparison", fig)]
+
+
+def performance_profile(scores: dict[str, dict[str, np.ndarray]], seed: int = 0):
+  """Fraction of runs above each normalised score tau, one line per variant, with CIs."""
+  taus = np.linspace(0.0, 1.0, 101)
+  fig, ax = plt.subplots(figsize=(5, 3.6))
+  for i, (variant, by_task) in enumerate(sorted(scores.items())):
+    frac, lo, hi = stats.performance_profile(by_task, taus, n_boot=500, seed=seed)
+    colour = _PURPLES[True] if variant == "d4pg" else _OTHER[i % 10]
+    ax.plot(taus, frac, label=variant, color=colour)
+    ax.fill_between(taus, lo, hi, color=colour, alpha=0.18, linewidth=0)
+  ax.set_xlabel("normalised score tau")
+  ax.set_ylabel("fraction of runs with score > tau")
+  ax.grid(alpha=0.3)
+  ax.legend(fontsize=8, frameon=False)
+  fig.tight_layout()
+  return fig
+
+
+LAYOUTS: tuple[Callable[[Sequence[Run]], list], ...] = (control_suite, critic_comparison)
+
+
+def save_figure(fig, out_dir: os.PathLike, name: str) -> tuple[pathlib.Path, pathlib.Path]:
+  """Writes ``name``.png and ``name``.svg into ``out_dir`` and closes the figure."""
+  out_dir = pathlib.Path(out_dir)
+  out_dir.mkdir(parents=True, exist_ok=True)
+  png, svg = out_dir / f"{name}.png", out_dir / f"{name}.svg"
+  # A fixed SVG hash salt and no date metadata keep reruns byte-identical.
+  fig.savefig(png, dpi=110, metadata={"Software": None})
+  with matplotlib.rc_context({"svg.hashsalt": "d4pg-bench"}):
+    fig.savefig(svg, metadata={"Date": None})
+  plt.close(fig)
+  return png, svg

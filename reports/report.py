@@ -1,0 +1,264 @@
+"""``report RUNS... -o OUT``: tables, figures and a self-contained HTML page from run logs.
+
+Reads run directories only (never writes into them) and writes into OUT:
+``index.html`` (figures embedded as base64 PNG, no network), ``summary.md``, and every figure
+as PNG and SVG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import html
+import math
+import os
+import pathlib
+import sys
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from harness.logs import LogFormatError
+from reports import figures, stats
+from reports.runs import Run, final_returns, group_by, load_runs, mean_curve
+
+# Returns to reach, from the paper's control-suite curves (about where D4PG plateaus).
+DEFAULT_THRESHOLDS: dict[str, float] = {
+    "cartpole_swingup": 800.0,
+    "walker_walk": 900.0,
+    "cheetah_run": 600.0,
+}
+BASELINE_VARIANT = "d4pg"
+
+Table = tuple[list[str], list[list[str]]]
+
+
+# --- formatting ------------------------------------------------------------------------------
+
+def _num(x, digits: int = 1) -> str:
+  if x is None or (isinstance(x, float) and not math.isfinite(x)):
+    return "–"
+  x = float(x)
+  if digits > 0 and abs(x) >= 1e5:
+    return f"{x:.3g}"  # throughput-like values: the fractional digits are noise
+  return f"{x:.{digits}f}"
+
+
+def _ci(point, lo, hi, digits: int = 1) -> str:
+  if not math.isfinite(point):
+    return "–"
+  return f"{_num(point, digits)} [{_num(lo, digits)}, {_num(hi, digits)}]"
+
+
+def _mean_of(values) -> float:
+  v = np.asarray([x for x in values if x is not None], float)
+  v = v[np.isfinite(v)]
+  return float(v.mean()) if v.size else float("nan")
+
+
+def _distinct(values) -> str:
+  return ", ".join(sorted({str(v) for v in values}))
+
+
+# --- tables ----------------------------------------------------------------------------------
+
+def runs_table(runs: Sequence[Run]) -> Table:
+  header = ["task", "variant", "seed", "status", "evals", "actor steps", "wall-clock s", "run"]
+  rows = [[r.task, r.variant, str(r.seed), r.status, str(r.evals()[0].size),
+           _num(r.last("actor_steps"), 0), _num(r.last("wall_clock_s")), r.path.name]
+          for r in runs]
+  return header, rows
+
+
+def final_return_table(runs: Sequence[Run], seed: int = 0) -> Table:
+  """Final evaluation return per task x variant: mean over seeds and its 95 % bootstrap CI."""
+  header = ["task", "variant", "seeds", "final return mean", "95 % CI"]
+  rows = []
+  for (task, variant), rs in group_by(runs, "task", "variant").items():
+    scores = final_returns(rs)
+    point, lo, hi = stats.bootstrap_ci(scores, seed=seed)
+    # An unfinished run contributes its latest evaluation; say so beside the count.
+    unfinished = sum(not r.finished for r in rs if r.evals()[1].size)
+    seeds = f"{scores.size} ({unfinished} unfinished)" if unfinished else str(scores.size)
+    rows.append([task, variant, seeds, _num(point),
+                 f"[{_num(lo)}, {_num(hi)}]" if math.isfinite(point) else "–"])
+  return header, rows
+
+
+def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Table:
+  """Wall-clock and actor steps until the mean-over-seeds curve first reaches the threshold.
+
+  "seeds reached" counts the runs that reached it on their own, to show the spread the
+  mean hides.
+  """
+  header = ["task", "variant", "threshold", "wall-clock s", "actor steps", "seeds reached"]
+  rows = []
+  for (task, variant), rs in group_by(runs, "task", "variant").items():
+    if task not in thresholds:
+      continue
+    thr = float(thresholds[task])
+    t = stats.first_crossing(*mean_curve(rs, "wall_clock_s"), thr)
+    s = stats.first_crossing(*mean_curve(rs, "actor_steps"), thr)
+    reached = sum(math.isfinite(stats.first_crossing(*r.evals(), thr)) for r in rs)
+    rows.append([task, variant, _num(thr, 0), _num(t), _num(s, 0), f"{reached}/{len(rs)}"])
+  return header, rows
+
+
+def throughput_table(runs: Sequence[Run]) -> Table:
+  """Throughput averaged over each run's logging intervals, then over seeds."""
+  header = ["task", "variant", "env steps/s", "updates/s", "compile s", "device", "backend"]
+  rows = []
+  for (task, variant), rs in group_by(runs, "task", "variant").items():
+    env = _mean_of(_mean_of(r.series("env_steps_per_s")) for r in rs)
+    upd = _mean_of(_mean_of(r.series("updates_per_s")) for r in rs)
+    comp = _mean_of(r.last("compile_s") for r in rs)
+    rows.append([task, variant, _num(env, 0), _num(upd, 1), _num(comp, 1),
+                 _distinct(r.device for r in rs), _distinct(r.backend for r in rs)])
+  return header, rows
+
+
+def normalised_scores(runs: Sequence[Run]) -> tuple[dict[str, dict[str, np.ndarray]], list[str]]:
+  """``variant -> task -> normalised final returns`` and the tasks left out (no max known)."""
+  out: dict[str, dict[str, np.ndarray]] = {}
+  skipped = set()
+  for (variant, task), rs in group_by(runs, "variant", "task").items():
+    if stats.max_return(task) is None:
+      skipped.add(task)
+      continue
+    scores = final_returns(rs)
+    if scores.size:
+      out.setdefault(variant, {})[task] = scores / stats.max_return(task)
+  return out, sorted(skipped)
+
+
+def aggregate_table(scores: Mapping[str, Mapping[str, np.ndarray]], seed: int = 0) -> Table:
+  """IQM and mean of normalised final scores, and P(variant > d4pg), stratified bootstrap."""
+  header = ["variant", "tasks", "runs", "IQM [95 % CI]", "mean [95 % CI]",
+            f"P(variant > {BASELINE_VARIANT}) [95 % CI]"]
+  rows = []
+  base = scores.get(BASELINE_VARIANT)
+  for variant, by_task in sorted(scores.items()):
+    poi = "–"
+    if base is not None and variant != BASELINE_VARIANT:
+      poi = _ci(*stats.probability_of_improvement(by_task, base, seed=seed), digits=2)
+    rows.append([variant, str(len(by_task)), str(sum(len(v) for v in by_task.values())),
+                 _ci(*stats.aggregate_ci(by_task, stats.iqm, seed=seed), digits=3),
+                 _ci(*stats.aggregate_ci(by_task, stats.mean, seed=seed), digits=3), poi])
+  return header, rows
+
+
+# --- rendering -------------------------------------------------------------------------------
+
+def table_markdown(table: Table) -> str:
+  header, rows = table
+  esc = lambda s: str(s).replace("|", "\\|")
+  lines = ["| " + " | ".join(map(esc, header)) + " |", "|" + "---|" * len(header)]
+  lines += ["| " + " | ".join(map(esc, row)) + " |" for row in rows]
+  return "\n".join(lines)
+
+
+def table_html(table: Table) -> str:
+  header, rows = table
+  e = lambda s: html.escape(str(s))
+  head = "".join(f"<th>{e(h)}</th>" for h in header)
+  body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in rows)
+  return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+_CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1400px;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 1.5em}th,td{border:1px solid #ccc;
+padding:3px 8px;text-align:left;font-size:0.9em}th{background:#f3f0f8}
+img{max-width:100%;border:1px solid #eee}.note{color:#666;font-size:0.9em}"""
+
+
+def _html_page(sections: list[tuple[str, str]], figs: list[tuple[str, pathlib.Path]]) -> str:
+  parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           "<title>d4pg-bench report</title>", f"<style>{_CSS}</style></head><body>",
+           "<h1>d4pg-bench report</h1>"]
+  for name, png in figs:
+    data = base64.b64encode(png.read_bytes()).decode("ascii")
+    n = html.escape(name)
+    parts.append(f'<h2>{n}</h2><img alt="{n}" src="data:image/png;base64,{data}">'
+                 f'<p class="note">Also as <a href="{html.escape(png.stem)}.svg">SVG</a>.</p>')
+  for title, body in sections:
+    parts.append(f"<h2>{html.escape(title)}</h2>{body}")
+  parts.append("</body></html>")
+  return "\n".join(parts)
+
+
+def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
+                 thresholds: Mapping[str, float] | None = None, seed: int = 0) -> pathlib.Path:
+  """Writes OUT/index.html, OUT/summary.md and the figures; returns the index.html path.
+
+  ``thresholds`` (task -> return) are added to, and override, ``DEFAULT_THRESHOLDS``.
+  Raises ``LogFormatError`` on empty input, a root with no runs or a malformed metrics line.
+  """
+  runs = load_runs(run_roots)
+  out = pathlib.Path(out)
+  out.mkdir(parents=True, exist_ok=True)
+  thr = {**DEFAULT_THRESHOLDS, **(thresholds or {})}
+
+  fig_list = [f for layout in figures.LAYOUTS for f in layout(runs)]
+  scores, skipped = normalised_scores(runs)
+  if scores:
+    fig_list.append(("performance_profile", figures.performance_profile(scores, seed=seed)))
+  pngs = [(name, figures.save_figure(fig, out, name)[0]) for name, fig in fig_list]
+
+  notes = ("Scores are normalised by the task's maximum return (DM Control: 1000). "
+           "CIs are 95 % percentile bootstrap intervals, stratified over tasks for aggregates.")
+  if skipped:
+    notes += f" Left out of aggregates (no documented maximum): {', '.join(skipped)}."
+  unfinished = [r for r in runs if not r.finished]
+  if unfinished:
+    notes += (f" {len(unfinished)} run(s) not finished; their final return is their latest "
+              "evaluation (marked with a dot in the figures).")
+  tables = [
+      ("Final return (mean over seeds, 95 % bootstrap CI)", final_return_table(runs, seed)),
+      ("Time to reach return threshold (mean-over-seeds curve)", threshold_table(runs, thr)),
+      ("Throughput", throughput_table(runs)),
+      ("Aggregates over tasks (normalised final scores)", aggregate_table(scores, seed)),
+      ("Runs", runs_table(runs)),
+  ]
+
+  md = ["# d4pg-bench report", "", notes, ""]
+  for title, table in tables:
+    md += [f"## {title}", "", table_markdown(table), ""]
+  md += ["## Figures", ""] + [f"- {name}: `{name}.png`, `{name}.svg`" for name, _ in pngs]
+  (out / "summary.md").write_text("\n".join(md) + "\n")
+
+  sections = [("Notes", f'<p class="note">{html.escape(notes)}</p>')]
+  sections += [(title, table_html(table)) for title, table in tables]
+  index = out / "index.html"
+  index.write_text(_html_page(sections, pngs))
+  return index
+
+
+def _parse_threshold(s: str) -> tuple[str, float]:
+  task, sep, value = s.partition("=")
+  if not sep:
+    raise argparse.ArgumentTypeError(f"expected TASK=RETURN, got '{s}'")
+  return task, float(value)
+
+
+def report_main(argv: list[str] | None = None) -> int:
+  """``report RUNS... -o OUT [--threshold TASK=RETURN ...]``; 0 on success, 2 on bad logs."""
+  p = argparse.ArgumentParser(prog="report", description=__doc__.splitlines()[0])
+  p.add_argument("runs", nargs="+", help="run directories or folders holding them")
+  p.add_argument("-o", "--out", required=True, help="output folder")
+  p.add_argument("--threshold", action="append", type=_parse_threshold, default=[],
+                 metavar="TASK=RETURN", help="return to reach (repeatable; adds to defaults)")
+  p.add_argument("--seed", type=int, default=0, help="bootstrap RNG seed")
+  args = p.parse_args(argv)
+  try:
+    index = build_report(args.runs, args.out, dict(args.threshold), seed=args.seed)
+  except LogFormatError as e:
+    print(f"report: {e}", file=sys.stderr)
+    return 2
+  print(index)
+  return 0
+
+
+main = report_main
+
+if __name__ == "__main__":
+  sys.exit(report_main())

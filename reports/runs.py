@@ -1,0 +1,141 @@
+"""Loading run directories into plain records for the reports (read-only; never writes)."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import pathlib
+from typing import Any, Iterable
+
+import numpy as np
+
+from harness.logs import (CONFIG, META, METRICS, LogFormatError, find_run_dirs, read_json,
+                          read_metrics)
+from reports.stats import interpolate
+
+X_KEYS = ("wall_clock_s", "actor_steps")
+X_LABELS = {"wall_clock_s": "wall-clock time (s)", "actor_steps": "actor steps"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+  """One run directory: its resolved config, meta and metrics lines."""
+  path: pathlib.Path
+  config: dict[str, Any]
+  meta: dict[str, Any]
+  metrics: list[dict[str, Any]]
+
+  @property
+  def task(self) -> str:
+    return str(self.config.get("task", "?"))
+
+  @property
+  def variant(self) -> str:
+    return str(self.config.get("variant") or self.config.get("algo", "?"))
+
+  @property
+  def algo(self) -> str:
+    return str(self.config.get("algo", "?"))
+
+  @property
+  def algo_config(self) -> dict[str, Any]:
+    return self.config.get("algo_config") or {}
+
+  @property
+  def seed(self):
+    return self.config.get("seed")
+
+  @property
+  def status(self) -> str:
+    return str(self.meta.get("status", "unknown"))
+
+  @property
+  def finished(self) -> bool:
+    return self.status == "finished"
+
+  @property
+  def device(self) -> str:
+    return str(self.meta.get("device", "?"))
+
+  @property
+  def backend(self) -> str:
+    return str(self.meta.get("backend") or self.config.get("backend", "?"))
+
+  @property
+  def benchmark(self) -> str | None:
+    b = self.config.get("benchmark")
+    return None if b is None else str(b)
+
+  def evals(self, x_key: str = "wall_clock_s") -> tuple[np.ndarray, np.ndarray]:
+    """(x, eval_return_mean) of the evaluation lines, in log order."""
+    rows = [(m[x_key], m["eval_return_mean"]) for m in self.metrics
+            if m.get("eval_return_mean") is not None and m.get(x_key) is not None]
+    if not rows:
+      return np.zeros(0), np.zeros(0)
+    x, y = np.array(rows, float).T
+    return x, y
+
+  def last(self, key: str):
+    """The last logged non-null value of ``key``, or None."""
+    for m in reversed(self.metrics):
+      if m.get(key) is not None:
+        return m[key]
+    return None
+
+  def series(self, key: str) -> np.ndarray:
+    return np.array([m[key] for m in self.metrics if m.get(key) is not None], float)
+
+
+def load_run(path: os.PathLike) -> Run:
+  """Reads one run directory; a missing meta.json (a run just starting) reads as unknown."""
+  path = pathlib.Path(path)
+  meta = read_json(path / META) if (path / META).exists() else {}
+  return Run(path=path, config=read_json(path / CONFIG), meta=meta,
+             metrics=read_metrics(path / METRICS))
+
+
+def load_runs(roots: Iterable[os.PathLike]) -> list[Run]:
+  """Every run at or below ``roots``; raises LogFormatError on empty input or no runs."""
+  roots = list(roots)
+  if not roots:
+    raise LogFormatError("no run directories given")
+  return [load_run(p) for p in find_run_dirs(roots)]
+
+
+def group_by(runs: Iterable[Run], *keys: str) -> dict[tuple, list[Run]]:
+  """Runs grouped by attribute names (e.g. ``"task", "variant"``), keys in sorted order."""
+  groups: dict[tuple, list[Run]] = {}
+  for r in runs:
+    groups.setdefault(tuple(getattr(r, k) for k in keys), []).append(r)
+  return dict(sorted(groups.items(), key=lambda kv: tuple(map(str, kv[0]))))
+
+
+def final_returns(runs: Iterable[Run]) -> np.ndarray:
+  """Each run's last evaluation return (runs with no evaluation are left out)."""
+  ys = [r.evals()[1] for r in runs]
+  return np.array([y[-1] for y in ys if y.size], float)
+
+
+def return_at_budget(run: Run, x_key: str, budget: float) -> float:
+  """The last eval return at or before ``budget``; NaN if none or the run stopped short.
+
+  A run still going (or killed) before the budget would otherwise report an early value as
+  if it were the value at the budget; a finished run counts even if its last logged step
+  falls just short of the budget, since batched actors step in fixed chunks.
+  """
+  x, y = run.evals(x_key)
+  reached = run.finished or (run.last(x_key) or 0) >= budget
+  ok = x <= budget
+  return float(y[ok][-1]) if reached and ok.any() else float("nan")
+
+
+def mean_curve(runs: list[Run], x_key: str) -> tuple[np.ndarray, np.ndarray]:
+  """The mean-over-seeds eval curve on the union of the runs' eval points, where all cover."""
+  pts = [r.evals(x_key) for r in runs]
+  pts = [(x, y) for x, y in pts if x.size]
+  if not pts:
+    return np.zeros(0), np.zeros(0)
+  grid = np.unique(np.concatenate([x for x, _ in pts]))
+  ys = np.stack([interpolate(x, y, grid) for x, y in pts])
+  ok = ~np.isnan(ys).any(axis=0)
+  return grid[ok], ys[:, ok].mean(axis=0)

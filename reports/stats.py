@@ -1,0 +1,225 @@
+"""Statistics for reports: rliable's method (Agarwal et al., NeurIPS 2021) reimplemented in numpy.
+
+rliable is archived, so the few estimators the reports need live here. Conventions:
+
+* ``scores`` for one variant is a dict ``task -> 1-D array of per-seed scores``;
+* every resampling function takes ``seed`` and builds its own ``np.random.default_rng(seed)``
+  so a report is byte-for-byte reproducible;
+* confidence intervals are percentile bootstrap intervals, 95 % unless told otherwise;
+* aggregates are *stratified*: seeds are resampled within each task, never across tasks, so
+  each bootstrap sample keeps every task's weight (rliable's ``StratifiedBootstrap``).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Mapping
+
+import numpy as np
+
+N_BOOT = 2000
+CI = 0.95
+
+# DM Control rewards are in [0, 1] per step over 1000 steps, so returns are in [0, 1000].
+DMC_MAX_RETURN = 1000.0
+_DMC_DOMAINS = ("acrobot", "ball_in_cup", "cartpole", "cheetah", "finger", "fish", "hopper",
+                "humanoid", "manipulator", "pendulum", "point_mass", "reacher", "swimmer",
+                "walker")
+# Brax returns have no fixed maximum; add a task here (with the source of its number) to put
+# it into normalised aggregates. Until then such tasks are reported unnormalised and left out
+# of the aggregates, which would otherwise mix scales.
+EXTRA_MAX_RETURN: dict[str, float] = {}
+
+
+def is_dm_control(task: str) -> bool:
+  """DM Control names are ``<domain>_<task>``; Brax's bare ``hopper`` / ``humanoid`` are not."""
+  return any(task.startswith(d + "_") for d in _DMC_DOMAINS)
+
+
+def max_return(task: str, extra: Mapping[str, float] | None = None) -> float | None:
+  """The return that normalises ``task`` to [0, 1], or None when none is documented."""
+  extra = {**EXTRA_MAX_RETURN, **(extra or {})}
+  if task in extra:
+    return float(extra[task])
+  return DMC_MAX_RETURN if is_dm_control(task) else None
+
+
+def normalize_scores(scores: Mapping[str, np.ndarray],
+                     extra: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+  """Divides each task's scores by its max return; drops tasks with no documented max."""
+  out = {}
+  for task, x in scores.items():
+    m = max_return(task, extra)
+    if m is not None:
+      out[task] = np.asarray(x, float) / m
+  return out
+
+
+# --- point estimates -------------------------------------------------------------------------
+
+def iqm(x) -> float:
+  """Interquartile mean: the mean of the middle 50 % (scipy.stats.trim_mean(x, 0.25))."""
+  x = np.sort(np.asarray(x, float).ravel())
+  if x.size == 0:
+    return float("nan")
+  cut = int(0.25 * x.size)
+  return float(x[cut:x.size - cut].mean())
+
+
+def mean(x) -> float:
+  x = np.asarray(x, float).ravel()
+  return float(x.mean()) if x.size else float("nan")
+
+
+def _percentiles(samples: np.ndarray, ci: float) -> tuple[float, float]:
+  alpha = (1.0 - ci) / 2.0
+  lo, hi = np.percentile(samples, [100 * alpha, 100 * (1 - alpha)])
+  return float(lo), float(hi)
+
+
+# --- one set of seeds ------------------------------------------------------------------------
+
+def bootstrap_ci(x, statistic: Callable = np.mean, n_boot: int = N_BOOT, ci: float = CI,
+                 seed: int = 0) -> tuple[float, float, float]:
+  """(point, lo, hi): percentile bootstrap CI of ``statistic`` over the seeds in ``x``.
+
+  With one seed the interval collapses to the point: there is no spread to resample.
+  """
+  x = np.asarray(x, float).ravel()
+  if x.size == 0:
+    return (float("nan"),) * 3
+  point = float(statistic(x))
+  if x.size == 1:
+    return point, point, point
+  rng = np.random.default_rng(seed)
+  idx = rng.integers(0, x.size, size=(n_boot, x.size))
+  samples = np.apply_along_axis(statistic, 1, x[idx]) if statistic is not np.mean \
+      else x[idx].mean(axis=1)
+  return (point, *_percentiles(samples, ci))
+
+
+# --- stratified aggregates over tasks --------------------------------------------------------
+
+def _stratified_resample(scores: Mapping[str, np.ndarray], rng) -> dict[str, np.ndarray]:
+  return {t: x[rng.integers(0, x.size, size=x.size)] for t, x in scores.items()}
+
+
+def _as_arrays(scores: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+  out = {t: np.asarray(x, float).ravel() for t, x in scores.items()}
+  return {t: x for t, x in out.items() if x.size}
+
+
+def aggregate_ci(scores: Mapping[str, np.ndarray], aggregate: Callable = iqm,
+                 n_boot: int = N_BOOT, ci: float = CI,
+                 seed: int = 0) -> tuple[float, float, float]:
+  """(point, lo, hi) of ``aggregate`` over all runs of all tasks, stratified bootstrap CI."""
+  scores = _as_arrays(scores)
+  if not scores:
+    return (float("nan"),) * 3
+  flat = lambda s: np.concatenate(list(s.values()))
+  point = float(aggregate(flat(scores)))
+  rng = np.random.default_rng(seed)
+  samples = np.array([aggregate(flat(_stratified_resample(scores, rng)))
+                      for _ in range(n_boot)])
+  return (point, *_percentiles(samples, ci))
+
+
+def _prob_greater(x: np.ndarray, y: np.ndarray) -> float:
+  """P(X > Y) over all seed pairs, ties counted half (the Mann-Whitney U statistic / nm)."""
+  diff = x[:, None] - y[None, :]
+  return float(((diff > 0) + 0.5 * (diff == 0)).mean())
+
+
+def probability_of_improvement(x: Mapping[str, np.ndarray], y: Mapping[str, np.ndarray],
+                               n_boot: int = N_BOOT, ci: float = CI,
+                               seed: int = 0) -> tuple[float, float, float]:
+  """(point, lo, hi) of P(X > Y) averaged over the tasks both have; stratified bootstrap CI.
+
+  X and Y are resampled independently within each task, as in rliable.
+  """
+  x, y = _as_arrays(x), _as_arrays(y)
+  tasks = sorted(set(x) & set(y))
+  if not tasks:
+    return (float("nan"),) * 3
+  x, y = {t: x[t] for t in tasks}, {t: y[t] for t in tasks}
+  stat = lambda a, b: float(np.mean([_prob_greater(a[t], b[t]) for t in tasks]))
+  point = stat(x, y)
+  rng = np.random.default_rng(seed)
+  samples = np.array([stat(_stratified_resample(x, rng), _stratified_resample(y, rng))
+                      for _ in range(n_boot)])
+  return (point, *_percentiles(samples, ci))
+
+
+def _profile(scores: Mapping[str, np.ndarray], taus: np.ndarray) -> np.ndarray:
+  # Average the per-task fractions so that a task with more seeds does not weigh more.
+  return np.mean([(x[:, None] > taus[None, :]).mean(axis=0) for x in scores.values()], axis=0)
+
+
+def performance_profile(scores: Mapping[str, np.ndarray], taus, n_boot: int = N_BOOT,
+                        ci: float = CI, seed: int = 0):
+  """(fraction, lo, hi) arrays over ``taus``: the fraction of runs scoring above each tau."""
+  scores, taus = _as_arrays(scores), np.asarray(taus, float)
+  if not scores:
+    nan = np.full(taus.shape, np.nan)
+    return nan, nan, nan
+  point = _profile(scores, taus)
+  rng = np.random.default_rng(seed)
+  samples = np.stack([_profile(_stratified_resample(scores, rng), taus) for _ in range(n_boot)])
+  alpha = (1.0 - ci) / 2.0
+  lo, hi = np.percentile(samples, [100 * alpha, 100 * (1 - alpha)], axis=0)
+  return point, lo, hi
+
+
+# --- curves ----------------------------------------------------------------------------------
+
+def interpolate(x, y, grid) -> np.ndarray:
+  """``y(x)`` linearly interpolated onto ``grid``; NaN outside [x[0], x[-1]].
+
+  Outside a run's logged range we know nothing, so a curve must stop there rather than hold
+  its last value (which would make an unfinished run look as if it had plateaued).
+  """
+  x, y, grid = (np.asarray(a, float) for a in (x, y, grid))
+  out = np.full(grid.shape, np.nan)
+  if x.size == 0:
+    return out
+  order = np.argsort(x, kind="stable")
+  x, y = x[order], y[order]
+  inside = (grid >= x[0]) & (grid <= x[-1])
+  out[inside] = np.interp(grid[inside], x, y)
+  return out
+
+
+def curve_band(ys: np.ndarray, n_boot: int = 1000, ci: float = CI, seed: int = 0,
+               min_seeds_band: int = 2):
+  """Mean over runs (rows) and a bootstrap band, column by column; NaN-aware.
+
+  Returns ``(mean, lo, hi, count)``. ``mean`` is defined wherever one run covers the point,
+  the band only where ``min_seeds_band`` runs do. Runs are resampled among those covering
+  each point: columns sharing a coverage pattern are bootstrapped together, which keeps this
+  vectorised (runs end at different points, so there are few patterns).
+  """
+  ys = np.atleast_2d(np.asarray(ys, float))
+  covered = ~np.isnan(ys)
+  count = covered.sum(axis=0)
+  mean_ = np.full(ys.shape[1], np.nan)
+  lo, hi = mean_.copy(), mean_.copy()
+  has = count > 0
+  mean_[has] = np.nansum(ys[:, has], axis=0) / count[has]
+  rng = np.random.default_rng(seed)
+  alpha = (1.0 - ci) / 2.0
+  patterns = {}
+  for j in np.flatnonzero(count >= min_seeds_band):
+    patterns.setdefault(covered[:, j].tobytes(), []).append(j)
+  for cols in patterns.values():
+    rows = np.flatnonzero(covered[:, cols[0]])
+    block = ys[np.ix_(rows, cols)]
+    idx = rng.integers(0, rows.size, size=(n_boot, rows.size))
+    samples = block[idx].mean(axis=1)
+    lo[cols], hi[cols] = np.percentile(samples, [100 * alpha, 100 * (1 - alpha)], axis=0)
+  return mean_, lo, hi, count
+
+
+def first_crossing(x, y, threshold: float) -> float:
+  """The first ``x`` at which ``y >= threshold``; NaN if it never gets there."""
+  x, y = np.asarray(x, float), np.asarray(y, float)
+  hit = np.flatnonzero(y >= threshold)  # NaN compares False, so gaps never count as reached
+  return float(x[hit[0]]) if hit.size else float("nan")

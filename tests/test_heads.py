@@ -1,0 +1,286 @@
+"""Tests for the D4PG critic heads and the categorical projection."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import rlax
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
+
+from algorithms.d4pg.heads import (
+    HEADS,
+    CategoricalHead,
+    MixtureOfGaussiansHead,
+    ScalarHead,
+    categorical_projection,
+    make_head,
+    mog_log_prob,
+    mog_sample,
+)
+
+_project = jax.jit(categorical_projection)
+_rlax_project = jax.jit(jax.vmap(rlax.categorical_l2_project, in_axes=(0, 0, None)))
+
+
+def _f32(x):
+  return jnp.asarray(x, jnp.float32)
+
+
+# ---------------------------------------------------------------- projection
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    # A few fixed shapes: each new shape is a fresh compile of both projections.
+    shape=st.sampled_from([(1, 3, 2), (3, 5, 7), (2, 4, 11)]),
+    v_min=st.floats(-20., 5.),
+    width=st.floats(0.5, 30.),
+    gamma=st.sampled_from([0., 0.5, 0.99, 1., 1.3]),
+)
+def test_projection_matches_rlax(seed, shape, v_min, width, gamma):
+  batch, n, m = shape
+  rng = np.random.default_rng(seed)
+  z_q = jnp.linspace(v_min, v_min + width, m, dtype=jnp.float32)
+  # Source atoms r + gamma z spread past both ends of the support.
+  z = np.linspace(v_min, v_min + width, n)
+  r = rng.uniform(-width, width, size=(batch, 1))
+  z_p = _f32(r + gamma * z[None, :])
+  probs = jax.nn.softmax(_f32(rng.normal(size=(batch, n)) * 2.), axis=-1)
+  got = _project(z_p, probs, z_q)
+  want = _rlax_project(z_p, probs, z_q)
+  np.testing.assert_allclose(got, want, atol=2e-5)
+  np.testing.assert_allclose(got.sum(-1), 1., atol=1e-5)
+  assert bool(jnp.all(got >= 0.))
+
+
+def test_projection_target_exactly_on_atom():
+  z_q = _f32([0., 1., 2., 3.])
+  z_p = _f32([[1., 2.], [0., 3.]])
+  probs = _f32([[0.25, 0.75], [0.6, 0.4]])
+  got = _project(z_p, probs, z_q)
+  np.testing.assert_allclose(got, [[0., 0.25, 0.75, 0.], [0.6, 0., 0., 0.4]], atol=1e-7)
+  np.testing.assert_allclose(got, _rlax_project(z_p, probs, z_q), atol=1e-7)
+
+
+def test_projection_clips_beyond_both_ends():
+  z_q = _f32([-1., 0., 1.])
+  z_p = _f32([[-5., -1.5, 7., 1.5]])
+  probs = _f32([[0.1, 0.2, 0.3, 0.4]])
+  got = _project(z_p, probs, z_q)
+  np.testing.assert_allclose(got, [[0.3, 0., 0.7]], atol=1e-7)
+
+
+def test_projection_discount_zero_collapses_to_reward():
+  z = jnp.linspace(-2., 2., 5)
+  r = _f32([0.5, -2., 9.])
+  z_p = r[:, None] + 0. * z[None, :]
+  probs = jax.nn.softmax(_f32(np.random.default_rng(0).normal(size=(3, 5))), axis=-1)
+  got = _project(z_p, probs, z)
+  want = [[0., 0., 0.5, 0.5, 0.], [1., 0., 0., 0., 0.], [0., 0., 0., 0., 1.]]
+  np.testing.assert_allclose(got, want, atol=1e-6)
+
+
+def test_projection_single_sample_by_hand():
+  z = _f32([0., 1., 2.])
+  z_p = (0.5 + 0. * z)[None, :]
+  got = _project(z_p, jnp.full((1, 3), 1. / 3.), z)
+  np.testing.assert_allclose(got, [[0.5, 0.5, 0.]], atol=1e-7)
+  # gamma = 0.5, r = 0.5: atoms 0.5, 1, 1.5 with 1/3 each -> [1/6, 2/3, 1/6].
+  got = _project((0.5 + 0.5 * z)[None, :], jnp.full((1, 3), 1. / 3.), z)
+  np.testing.assert_allclose(got, [[1 / 6, 2 / 3, 1 / 6]], atol=1e-6)
+
+
+def test_projection_rejects_bad_shapes():
+  with pytest.raises(AssertionError):
+    categorical_projection(jnp.zeros((2, 3)), jnp.zeros((2, 4)), jnp.zeros(5))
+  with pytest.raises(ValueError, match="2 target atoms"):
+    categorical_projection(jnp.zeros((2, 3)), jnp.zeros((2, 3)), jnp.zeros(1))
+
+
+# ---------------------------------------------------------------- scalar
+
+
+def test_scalar_head_loss_and_priority():
+  head = ScalarHead()
+  assert head.num_outputs == 1
+  out_tm1 = _f32([[1.], [2.]])
+  out_t = _f32([[3.], [-1.]])
+  r_t = _f32([0.5, 1.])
+  discount_t = _f32([0.9, 0.])
+  loss, priority = head.loss(out_tm1, r_t, discount_t, out_t, None)
+  # y = [0.5 + 2.7, 1 + 0] = [3.2, 1]; td = [2.2, -1].
+  np.testing.assert_allclose(loss, [0.5 * 2.2**2, 0.5], rtol=1e-6)
+  np.testing.assert_allclose(priority, [2.2, 1.], rtol=1e-6)
+  np.testing.assert_allclose(head.mean(out_tm1), [1., 2.])
+
+
+def test_scalar_head_no_gradient_into_target():
+  head = ScalarHead()
+  f = lambda o_tm1, o_t: head.loss(o_tm1, _f32([1.]), _f32([0.9]), o_t, None)[0].sum()
+  g_tm1, g_t = jax.jit(jax.grad(f, argnums=(0, 1)))(_f32([[1.]]), _f32([[2.]]))
+  np.testing.assert_allclose(g_t, 0.)
+  np.testing.assert_allclose(g_tm1, [[-(1. + 1.8 - 1.)]], rtol=1e-6)
+
+
+# ---------------------------------------------------------------- categorical
+
+
+def test_categorical_mean():
+  head = CategoricalHead(num_atoms=3, v_min=-1., v_max=1.)
+  probs = _f32([[0.2, 0.3, 0.5], [1., 0., 0.]])
+  np.testing.assert_allclose(head.mean(jnp.log(probs)), [0.3, -1.], atol=1e-6)
+
+
+def test_categorical_loss_by_hand():
+  head = CategoricalHead(num_atoms=3, v_min=0., v_max=2.)
+  logits_tm1 = _f32([[0., 1., 2.]])
+  # Target distribution uniform, r = 0.5, discount = 0.5: atoms 0.5, 1, 1.5 ->
+  # projected target [1/6, 2/3, 1/6] (see the projection test above).
+  logits_t = jnp.zeros((1, 3))
+  loss, priority = head.loss(logits_tm1, _f32([0.5]), _f32([0.5]), logits_t, None)
+  log_p = np.array([0., 1., 2.]) - np.log(np.exp([0., 1., 2.]).sum())
+  want = -(log_p * np.array([1 / 6, 2 / 3, 1 / 6])).sum()
+  np.testing.assert_allclose(loss, [want], rtol=1e-6)
+  np.testing.assert_allclose(priority, loss)
+
+
+def test_categorical_no_gradient_into_target():
+  head = CategoricalHead(num_atoms=5, v_min=-2., v_max=2.)
+  rng = np.random.default_rng(1)
+  o_tm1, o_t = _f32(rng.normal(size=(4, 5))), _f32(rng.normal(size=(4, 5)))
+  r, d = _f32(rng.normal(size=4)), _f32([0.99, 0.5, 0., 1.])
+  f = lambda a, b: head.loss(a, r, d, b, None)[0].sum()
+  g_tm1, g_t = jax.jit(jax.grad(f, argnums=(0, 1)))(o_tm1, o_t)
+  np.testing.assert_array_equal(g_t, 0.)
+  assert float(jnp.abs(g_tm1).sum()) > 0.
+  # Cross-entropy gradient in logits is softmax - target, so each row sums to 0.
+  np.testing.assert_allclose(g_tm1.sum(-1), 0., atol=1e-6)
+
+
+def test_categorical_validation_and_hash():
+  with pytest.raises(ValueError, match="num_atoms"):
+    CategoricalHead(num_atoms=1, v_min=0., v_max=1.)
+  with pytest.raises(ValueError, match="v_min"):
+    CategoricalHead(num_atoms=5, v_min=1., v_max=1.)
+  with pytest.raises(ValueError, match="v_min"):
+    CategoricalHead(num_atoms=5, v_min=float("nan"), v_max=1.)
+  a = CategoricalHead(num_atoms=np.int64(5), v_min=-1, v_max=np.float32(1.))
+  b = CategoricalHead(num_atoms=5, v_min=-1., v_max=1.)
+  assert a == b and hash(a) == hash(b)
+  assert type(a.num_atoms) is int and type(a.v_max) is float
+
+
+def test_heads_are_static_jit_fields():
+  for head in (ScalarHead(), CategoricalHead(11, -1., 1.), MixtureOfGaussiansHead(3)):
+    g = jax.jit(lambda h, o: h.mean(o), static_argnums=0)
+    out = jnp.zeros((2, head.num_outputs))
+    np.testing.assert_allclose(g(head, out), head.mean(out), atol=1e-6)
+
+
+# ---------------------------------------------------------------- mixture of Gaussians
+
+
+def test_mog_log_prob_two_components():
+  logits = _f32([[0.3, -0.7]])
+  means = _f32([[-1., 2.]])
+  scales = _f32([[0.5, 1.5]])
+  y = np.array([-1.2, 0., 1.7, 40.])
+  w = np.exp([0.3, -0.7]) / np.exp([0.3, -0.7]).sum()
+  want = np.log(w[0] * stats.norm.pdf(y, -1., 0.5) + w[1] * stats.norm.pdf(y, 2., 1.5))
+  # y = 40 underflows the pdfs in float64 for component 0 only; logsumexp handles it.
+  want[-1] = np.logaddexp(np.log(w[0]) + stats.norm.logpdf(40., -1., 0.5),
+                          np.log(w[1]) + stats.norm.logpdf(40., 2., 1.5))
+  got = mog_log_prob(logits, means, scales, _f32(y[None, :]))
+  np.testing.assert_allclose(got[0], want, rtol=1e-5)
+  # Far in the tail every density underflows in float32; logsumexp keeps it finite.
+  assert bool(jnp.isfinite(mog_log_prob(logits, means, scales, _f32([[1e3]]))).all())
+
+
+def test_mog_sample_moments():
+  logits = _f32([[math.log(0.3), math.log(0.7)]])
+  means = _f32([[-2., 1.]])
+  scales = _f32([[0.5, 1.]])
+  z = mog_sample(jax.random.key(0), logits, means, scales, 40_000)
+  assert z.shape == (1, 40_000)
+  mean = 0.3 * -2. + 0.7 * 1.
+  var = 0.3 * (0.25 + 4.) + 0.7 * (1. + 1.) - mean**2
+  np.testing.assert_allclose(float(z.mean()), mean, atol=0.03)
+  np.testing.assert_allclose(float(z.var()), var, rtol=0.03)
+
+
+def _mog_out(logits, means, pre):
+  return jnp.concatenate([_f32(logits), _f32(means), _f32(pre)], axis=-1)
+
+
+def test_mog_mean_and_split():
+  head = MixtureOfGaussiansHead(num_components=2)
+  assert head.num_outputs == 6
+  out = _mog_out([[math.log(0.25), math.log(0.75)]], [[4., -2.]], [[0., -50.]])
+  np.testing.assert_allclose(head.mean(out), [0.25 * 4. - 0.75 * 2.], rtol=1e-6)
+  _, _, scales = head.split(out)
+  np.testing.assert_allclose(scales, [[math.log(2.) + 1e-3, 1e-3]], rtol=1e-5)
+
+
+def test_mog_loss_one_component_matches_gaussian_cross_entropy():
+  head = MixtureOfGaussiansHead(num_components=1, num_samples=20_000)
+  # Online N(0.5, s1^2), target N(2, s2^2); r = 1, discount = 0.5 -> target
+  # y ~ N(2, (0.5 s2)^2). Cross-entropy E_y[-log N(y; mu1, s1)] in closed form.
+  pre1, pre2 = 0.3, 1.2
+  s1 = math.log1p(math.exp(pre1)) + 1e-3
+  s2 = 0.5 * (math.log1p(math.exp(pre2)) + 1e-3)
+  out_tm1 = _mog_out([[0.]], [[0.5]], [[pre1]])
+  out_t = _mog_out([[0.]], [[2.]], [[pre2]])
+  loss, priority = head.loss(out_tm1, _f32([1.]), _f32([0.5]), out_t, jax.random.key(3))
+  want = 0.5 * math.log(2 * math.pi * s1**2) + (s2**2 + (2. - 0.5)**2) / (2 * s1**2)
+  np.testing.assert_allclose(loss, [want], rtol=0.02)
+  # Priority: |r + discount E[Z_t] - E[Z_tm1]| = |1 + 0.5 * 2 - 0.5|.
+  np.testing.assert_allclose(priority, [1.5], rtol=1e-5)
+
+
+def test_mog_loss_terminal_and_gradients():
+  head = MixtureOfGaussiansHead(num_components=3, num_samples=8)
+  rng = np.random.default_rng(2)
+  o_tm1, o_t = _f32(rng.normal(size=(4, 9))), _f32(rng.normal(size=(4, 9)))
+  r, d = _f32([0.1, -1., 2., 0.]), _f32([0.9, 0., 0.5, 1.])
+  key = jax.random.key(0)
+  f = lambda a, b: head.loss(a, r, d, b, key)[0].sum()
+  g_tm1, g_t = jax.jit(jax.grad(f, argnums=(0, 1)))(o_tm1, o_t)
+  np.testing.assert_array_equal(g_t, 0.)
+  assert bool(jnp.isfinite(g_tm1).all()) and float(jnp.abs(g_tm1).sum()) > 0.
+  # discount 0: every sample is r, so the loss is exactly -log p_tm1(r).
+  loss, _ = jax.jit(head.loss)(o_tm1, r, d, o_t, key)
+  want = -mog_log_prob(*head.split(o_tm1[1:2]), r[1:2, None])[0, 0]
+  np.testing.assert_allclose(loss[1], want, rtol=1e-5)
+
+
+def test_mog_validation():
+  with pytest.raises(ValueError, match="num_components"):
+    MixtureOfGaussiansHead(num_components=0)
+  with pytest.raises(ValueError, match="num_samples"):
+    MixtureOfGaussiansHead(num_samples=0)
+  with pytest.raises(ValueError, match="min_scale"):
+    MixtureOfGaussiansHead(min_scale=0.)
+
+
+# ---------------------------------------------------------------- factory
+
+
+def test_make_head():
+  assert HEADS == ("categorical", "mixture_of_gaussians", "scalar")
+  kw = dict(num_atoms=21, v_min=-5., v_max=5., num_components=4)
+  assert make_head("categorical", **kw) == CategoricalHead(21, -5., 5.)
+  assert make_head("mixture_of_gaussians", **kw).num_outputs == 12
+  assert make_head("scalar", **kw) == ScalarHead()
+  with pytest.raises(ValueError) as e:
+    make_head("quantile", **kw)
+  want = "unknown critic 'quantile'. Valid: categorical, mixture_of_gaussians, scalar"
+  assert str(e.value) == want
+  with pytest.raises(ValueError, match="num_atoms"):
+    make_head("categorical", num_atoms=1, v_min=0., v_max=1., num_components=1)
+  with pytest.raises(ValueError, match="v_min"):
+    make_head("categorical", num_atoms=5, v_min=2., v_max=1., num_components=1)

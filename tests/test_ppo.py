@@ -1,0 +1,248 @@
+"""Tests for PPO: GAE, the loss terms, the observation normaliser, config checks, learning."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import rlax
+
+from algorithms.common import normalization
+from algorithms.ppo import losses
+from algorithms.ppo.networks import TanhNormal
+from algorithms.ppo.ppo import PPOConfig, build
+from algorithms.registry import get_algorithm
+from tasks.registry import REGISTRY, get_task
+
+
+def _f32(x):
+  return jnp.asarray(x, jnp.float32)
+
+
+# ---------------------------------------------------------------- GAE
+
+
+def test_gae_truncation_bootstraps_from_final_obs_and_termination_does_not():
+  gamma, lam = 0.9, 0.5
+  # Columns: a time limit after step 1, a termination after step 1, no episode end.
+  # v_t[1] = 4 is V(final_obs) at the cut; v_tm1[2] = 2 is the value of the reset state.
+  r_t = _f32([[1.0] * 3, [2.0] * 3, [3.0] * 3])
+  v_tm1 = _f32([[0.5] * 3, [1.0] * 3, [2.0] * 3])
+  v_t = _f32([[1.0] * 3, [4.0] * 3, [3.0] * 3])
+  termination = _f32([[0, 0, 0], [0, 1, 0], [0, 0, 0]])
+  truncation = _f32([[0, 0, 0], [1, 0, 0], [0, 0, 0]])
+  done = jnp.maximum(termination, truncation)
+  adv = losses.generalized_advantage_estimation(
+      r_t, gamma * (1 - termination), gamma * (1 - done), v_tm1, v_t, lam)
+  # delta = r + gamma (1 - term) v_t - v_tm1:  1.4, 4.6 (truncated) or 1.0 (terminated), 3.7.
+  # A_2 = 3.7; A_1 = delta_1 (+ 0.45 A_2 only without an episode end); A_0 = 1.4 + 0.45 A_1.
+  expected = np.array([[1.4 + 0.45 * 4.6, 1.4 + 0.45 * 1.0, 1.4 + 0.45 * (4.6 + 0.45 * 3.7)],
+                       [4.6, 1.0, 4.6 + 0.45 * 3.7],
+                       [3.7, 3.7, 3.7]])
+  np.testing.assert_allclose(adv, expected, rtol=1e-6)
+
+
+def test_gae_without_episode_ends_matches_rlax():
+  key = jax.random.PRNGKey(0)
+  r_t, values = jax.random.normal(key, (2, 7))
+  values = jnp.concatenate([values, _f32([0.3])])
+  discount = jnp.full((7,), 0.97)
+  ours = losses.generalized_advantage_estimation(
+      r_t[:, None], discount[:, None], discount[:, None], values[:-1, None], values[1:, None],
+      0.8)[:, 0]
+  theirs = rlax.truncated_generalized_advantage_estimation(r_t, discount, 0.8, values)
+  np.testing.assert_allclose(ours, theirs, rtol=1e-5, atol=1e-6)
+
+
+# ---------------------------------------------------------------- losses
+
+
+def test_clipped_surrogate_by_hand():
+  log_ratio = jnp.log(_f32([0.5, 1.0, 1.5, 1.5]))
+  adv = _f32([1.0, -1.0, 1.0, -1.0])
+  # min(rho A, clip(rho) A): 0.5, -1, 1.2 (clipped gain), -1.5 (unclipped loss).
+  loss = losses.clipped_surrogate_loss(log_ratio, adv, 0.2)
+  np.testing.assert_allclose(loss, -(0.5 - 1.0 + 1.2 - 1.5) / 4, rtol=1e-6)
+  np.testing.assert_allclose(losses.clip_fraction(log_ratio, 0.2), 0.75)
+  # The clipped gain has no gradient; the others have A rho / N.
+  grad = jax.grad(losses.clipped_surrogate_loss)(log_ratio, adv, 0.2)
+  np.testing.assert_allclose(grad, [-0.5 / 4, 1.0 / 4, 0.0, 1.5 / 4], rtol=1e-6)
+
+
+def test_value_loss_by_hand():
+  v, g, v_old = _f32([2.5, 1.0]), _f32([3.0, 2.0]), _f32([1.0, 1.0])
+  # Unclipped: 1/2 mean(0.25, 1.0). Clipped (eps 0.5): V -> 1.5, 1.0; max(0.25, 2.25), 1.0.
+  np.testing.assert_allclose(losses.value_loss(v, g, v_old, None), 0.5 * 1.25 / 2, rtol=1e-6)
+  np.testing.assert_allclose(losses.value_loss(v, g, v_old, 0.5), 0.5 * 3.25 / 2, rtol=1e-6)
+
+
+def test_approx_kl_and_advantage_normalisation():
+  np.testing.assert_allclose(losses.approx_kl(jnp.log(_f32([2.0]))), 1.0 - math.log(2.0),
+                             rtol=1e-6)
+  a = losses.normalize_advantages(_f32([1.0, 2.0, 3.0, 6.0]))
+  np.testing.assert_allclose([a.mean(), a.std()], [0.0, 1.0], atol=1e-6)
+
+
+def test_tanh_normal_log_prob_is_the_change_of_variables():
+  dist = TanhNormal(min_std=1e-3)
+  params = _f32([[0.3, -1.0, 0.5, 0.2]])  # mu = (0.3, -1.0), rho = (0.5, 0.2)
+  u = _f32([[0.1, -2.0]])
+  mu, sigma = np.array([0.3, -1.0]), np.log1p(np.exp([0.5, 0.2])) + 1e-3
+  a = np.tanh(np.array([0.1, -2.0]))
+  gauss = -0.5 * ((np.array([0.1, -2.0]) - mu) / sigma) ** 2 - np.log(sigma * np.sqrt(2 * np.pi))
+  expected = np.sum(gauss - np.log(1 - a**2))
+  np.testing.assert_allclose(dist.log_prob(params, u), [expected], rtol=1e-5)
+  np.testing.assert_allclose(dist.mode(params), np.tanh([[0.3, -1.0]]), rtol=1e-6)
+
+
+def test_tanh_normal_entropy_estimate_matches_quadrature():
+  dist = TanhNormal(min_std=1e-3)
+  mu, rho = 0.7, -0.3
+  sigma = math.log1p(math.exp(rho)) + 1e-3
+  # H[tanh(U)] = -int p_U(u) [log p_U(u) - log(1 - tanh(u)^2)] du on a fine grid.
+  u = np.linspace(mu - 12 * sigma, mu + 12 * sigma, 200_001)
+  log_p = -0.5 * ((u - mu) / sigma) ** 2 - np.log(sigma * np.sqrt(2 * np.pi))
+  integrand = np.exp(log_p) * -(log_p - np.log1p(-np.tanh(u) ** 2))
+  exact = np.sum(integrand) * (u[1] - u[0])
+  params = jnp.tile(_f32([[mu, rho]]), (50_000, 1))
+  estimate = jnp.mean(dist.entropy(params, jax.random.PRNGKey(3)))
+  np.testing.assert_allclose(estimate, exact, atol=0.01)
+
+
+# ---------------------------------------------------------------- normaliser
+
+
+def test_normaliser_matches_numpy_over_several_updates():
+  rng = np.random.default_rng(0)
+  state = normalization.init(3)
+  np.testing.assert_allclose(normalization.normalize(state, _f32([[1.0, 2.0, 3.0]])),
+                             [[1.0, 2.0, 3.0]])
+  update = jax.jit(normalization.update)
+  seen = []
+  for shape in [(5, 3), (2, 7, 3), (1, 3), (40, 3)]:
+    x = rng.normal([100.0, -3.0, 0.0], [0.01, 2.0, 5.0], size=shape).astype(np.float32)
+    state = update(state, x)
+    seen.append(x.reshape(-1, 3))
+  seen = np.concatenate(seen).astype(np.float64)
+  np.testing.assert_allclose(state.count, len(seen))
+  np.testing.assert_allclose(state.mean, seen.mean(0), rtol=1e-5)
+  np.testing.assert_allclose(state.var, seen.var(0), rtol=1e-3)
+  y = normalization.normalize(state, _f32(seen))
+  np.testing.assert_allclose(np.mean(y, 0), 0.0, atol=1e-3)
+  np.testing.assert_allclose(np.std(y, 0), 1.0, rtol=1e-3)
+
+
+def test_normaliser_mask_drops_samples():
+  x = _f32([[1.0], [3.0], [100.0]])
+  state = normalization.update(normalization.init(1), x, mask=_f32([1, 1, 0]))
+  np.testing.assert_allclose([state.count, state.mean[0], state.var[0]], [2.0, 2.0, 1.0])
+  empty = normalization.update(normalization.init(1), x, mask=jnp.zeros(3))
+  np.testing.assert_allclose([empty.count, empty.mean[0], empty.var[0]], [0.0, 0.0, 1.0])
+
+
+# ---------------------------------------------------------------- config and defaults
+
+
+@pytest.mark.parametrize("field,value,message", [
+    ("num_envs", 0, "num_envs"), ("unroll_length", 0, "unroll_length"),
+    ("num_minibatches", 0, "num_minibatches"), ("batch_size", 0, "batch_size"),
+    ("num_updates_per_batch", 0, "num_updates_per_batch"),
+    ("num_envs", 3, "multiple of num_envs"), ("learning_rate", 0.0, "learning_rate"),
+    ("clipping_epsilon", 0.0, "clipping_epsilon"),
+    ("value_clipping_epsilon", -1.0, "value_clipping_epsilon"), ("discount", 1.5, "discount"),
+    ("gae_lambda", -0.1, "gae_lambda"), ("entropy_cost", -1.0, "entropy_cost"),
+    ("reward_scaling", 0.0, "reward_scaling"), ("max_grad_norm", 0.0, "max_grad_norm"),
+    ("policy_layer_sizes", (), "policy_layer_sizes"), ("activation", "nope", "activation"),
+])
+def test_impossible_config_raises(field, value, message):
+  with pytest.raises(ValueError, match=message):
+    PPOConfig(**{field: value})
+
+
+def test_dm_control_defaults_match_playground():
+  params = pytest.importorskip("mujoco_playground.config.dm_control_suite_params")
+  entry = get_algorithm("ppo")
+  for spec in REGISTRY.values():
+    if not spec.available or "mjx" not in spec.backends:
+      continue
+    ours, theirs = entry.defaults(spec), params.brax_ppo_config(spec.source_name)
+    assert theirs.action_repeat == 1 and theirs.normalize_observations, spec.name
+    got = (ours.num_envs, ours.unroll_length, ours.batch_size, ours.num_minibatches,
+           ours.num_updates_per_batch, ours.learning_rate, ours.discount, ours.entropy_cost,
+           ours.reward_scaling, ours.suggested_env_steps)
+    want = (theirs.num_envs, theirs.unroll_length, theirs.batch_size, theirs.num_minibatches,
+            theirs.num_updates_per_batch, theirs.learning_rate, theirs.discounting,
+            theirs.entropy_cost, theirs.reward_scaling, theirs.num_timesteps)
+    assert got == want, spec.name
+
+
+# ---------------------------------------------------------------- on the MJX env
+
+# CI size: 128 envs x 80 steps per iteration (4 unrolls of 20), 8 minibatches x 4 epochs;
+# narrower networks than the Playground defaults so that 2 CPU cores train 3 seeds at once.
+_CI = PPOConfig(num_envs=128, unroll_length=20, batch_size=64, num_minibatches=8,
+                num_updates_per_batch=4, discount=0.99, policy_layer_sizes=(32, 32),
+                value_layer_sizes=(64, 64))
+_SEEDS = 3
+_ITERATIONS = 70  # 716,800 env steps per seed
+
+
+@pytest.fixture(scope="module")
+def cartpole():
+  from tasks.env import make_env
+  env = make_env(get_task("cartpole_swingup"), "mjx")
+  algo = build(env, _CI)
+  init = jax.jit(jax.vmap(algo.init))
+  step = jax.jit(jax.vmap(algo.train_iteration))
+  return env, algo, init, step
+
+
+def test_same_seed_same_result(cartpole):
+  _, _, init, step = cartpole
+  keys = jax.random.split(jax.random.PRNGKey(7), _SEEDS)
+
+  def run():
+    state = init(keys)
+    for _ in range(2):
+      state, metrics = step(state)
+    return state, metrics
+
+  (a, ma), (b, mb) = run(), run()
+  for x, y in zip(jax.tree.leaves(a.params), jax.tree.leaves(b.params)):
+    np.testing.assert_array_equal(x, y)
+  np.testing.assert_array_equal(a.obs_stats.mean, b.obs_stats.mean)
+  assert int(a.actor_steps[0]) == 2 * _CI.num_envs * _CI.rollout_length
+  assert int(a.learner_steps[0]) == 2 * _CI.num_updates_per_batch * _CI.num_minibatches
+  for name, value in ma.items():
+    assert value.shape == (_SEEDS,) and np.all(np.isfinite(value)), name
+    np.testing.assert_array_equal(value, mb[name])
+  # Different seeds in the batch learn differently.
+  assert not np.array_equal(a.params.policy["params"]["MLP_0"]["Dense_0"]["kernel"][0],
+                            a.params.policy["params"]["MLP_0"]["Dense_0"]["kernel"][1])
+
+
+@pytest.mark.slow
+def test_ppo_beats_random_on_cartpole_swingup(cartpole):
+  from algorithms.random.random_policy import RandomConfig, RandomPolicy
+  from harness.evaluation import evaluate
+
+  env, algo, init, step = cartpole
+  state = init(jax.random.split(jax.random.PRNGKey(0), _SEEDS))
+  for _ in range(_ITERATIONS):
+    state, _ = step(state)
+
+  def score(agent, params, key):
+    return evaluate(env, agent.policy, params, key, 16).returns.mean()
+
+  eval_keys = jax.random.split(jax.random.PRNGKey(1), _SEEDS)
+  ppo = jax.jit(jax.vmap(lambda p, k: score(algo, p, k)))(
+      jax.vmap(algo.policy_params)(state), eval_keys)
+  rand = RandomPolicy(env, RandomConfig())
+  rand_state = jax.vmap(rand.init)(jax.random.split(jax.random.PRNGKey(0), _SEEDS))
+  baseline = jax.jit(jax.vmap(lambda p, k: score(rand, p, k)))(
+      jax.vmap(rand.policy_params)(rand_state), eval_keys)
+  ppo, baseline = float(np.median(ppo)), float(np.median(baseline))
+  print(f"cartpole_swingup median return: ppo {ppo:.1f}, random {baseline:.1f}")
+  # Random scores ~25 of 1000; PPO reaches ~200 here (see README).
+  assert ppo > 3.0 * baseline + 50.0, (ppo, baseline)

@@ -1,0 +1,335 @@
+"""Reports: statistics, figures, the HTML report and the regression check, on synthetic runs."""
+
+from __future__ import annotations
+
+import hashlib
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harness.logs import LogFormatError, append_jsonl, write_json_atomic
+from reports import check, figures, report, stats
+from reports.runs import load_runs, return_at_budget
+
+CHROMIUM = pathlib.Path("/usr/bin/chromium")
+
+
+def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg", seed=0,
+             returns=(100.0, 400.0, 800.0), steps_per_eval=50_000, secs_per_eval=10.0,
+             status="finished", device="cpu", algo_config=None, benchmark="quick"):
+  """A run directory whose eval returns are ``returns`` at steps k*steps_per_eval, k>=1."""
+  d = pathlib.Path(root) / name
+  cfg = {"algo": algo, "variant": variant, "task": task, "backend": "mjx", "seed": seed,
+         "benchmark": benchmark,
+         "algo_config": algo_config or {"n_step": 5, "prioritized": True,
+                                        "critic": "categorical", "num_actors": 4}}
+  write_json_atomic(d / "config.json", cfg)
+  write_json_atomic(d / "meta.json", {"status": status, "device": device, "backend": "mjx",
+                                      "start_time": "2025-01-01T00:00:00", "versions": {}})
+  (d / "metrics.jsonl").touch()
+  for k, ret in enumerate(returns, start=1):
+    base = {"actor_steps": k * steps_per_eval, "learner_steps": k * 100,
+            "wall_clock_s": k * secs_per_eval, "compile_s": 5.0, "eval_s": k * 1.0,
+            "env_steps_per_s": 5000.0, "updates_per_s": 10.0}
+    append_jsonl(d / "metrics.jsonl", {**base, "train/critic_loss": 1.0})
+    append_jsonl(d / "metrics.jsonl", {**base, "eval_return_mean": ret, "eval_return_std": 1.0,
+                                       "eval_return_count": 10})
+  return d
+
+
+def tree_digest(root) -> str:
+  h = hashlib.sha256()
+  for p in sorted(pathlib.Path(root).rglob("*")):
+    if p.is_file():
+      h.update(str(p.relative_to(root)).encode() + p.read_bytes())
+  return h.hexdigest()
+
+
+# --- stats -----------------------------------------------------------------------------------
+
+def test_bootstrap_ci_matches_normal_theory_for_large_n():
+  x = np.random.default_rng(1).normal(3.0, 2.0, size=2000)
+  point, lo, hi = stats.bootstrap_ci(x, n_boot=2000, seed=0)
+  half = 1.96 * x.std(ddof=1) / np.sqrt(x.size)
+  assert point == pytest.approx(x.mean())
+  assert lo == pytest.approx(x.mean() - half, abs=0.15 * half)
+  assert hi == pytest.approx(x.mean() + half, abs=0.15 * half)
+
+
+def test_bootstrap_is_seeded_and_one_seed_collapses():
+  x = [1.0, 5.0, 2.0, 8.0]
+  assert stats.bootstrap_ci(x, seed=3) == stats.bootstrap_ci(x, seed=3)
+  assert stats.bootstrap_ci([4.0]) == (4.0, 4.0, 4.0)
+
+
+def test_iqm_of_known_array():
+  assert stats.iqm(np.arange(8.0)) == pytest.approx(np.mean([2, 3, 4, 5]))
+  assert stats.iqm([1.0, 2.0, 3.0, 100.0]) == pytest.approx(2.5)  # outlier trimmed
+
+
+def test_probability_of_improvement_dominated_and_identical():
+  x = {"a": np.array([5.0, 6.0, 7.0]), "b": np.array([1.0, 2.0])}
+  y = {"a": np.array([1.0, 2.0, 3.0]), "b": np.array([0.0, 0.5])}
+  assert stats.probability_of_improvement(x, y, n_boot=200) == (1.0, 1.0, 1.0)
+  assert stats.probability_of_improvement(y, x, n_boot=200) == (0.0, 0.0, 0.0)
+  assert stats.probability_of_improvement(x, x, n_boot=200)[0] == pytest.approx(0.5)
+
+
+def test_aggregate_ci_stratified_brackets_point():
+  scores = {"a": np.array([0.1, 0.2, 0.3, 0.4]), "b": np.array([0.8, 0.9, 1.0])}
+  point, lo, hi = stats.aggregate_ci(scores, stats.mean, n_boot=500, seed=0)
+  assert point == pytest.approx(np.mean([0.1, 0.2, 0.3, 0.4, 0.8, 0.9, 1.0]))
+  assert lo <= point <= hi
+
+
+def test_performance_profile_fractions():
+  scores = {"a": np.array([0.2, 0.6]), "b": np.array([0.9, 0.9])}
+  frac, lo, hi = stats.performance_profile(scores, [0.0, 0.5, 0.95], n_boot=100)
+  np.testing.assert_allclose(frac, [1.0, 0.75, 0.0])
+  assert np.all(lo <= frac) and np.all(frac <= hi)
+
+
+def test_interpolation_never_extrapolates():
+  y = stats.interpolate([10.0, 20.0], [1.0, 3.0], [0.0, 10.0, 15.0, 20.0, 25.0])
+  np.testing.assert_allclose(y, [np.nan, 1.0, 2.0, 3.0, np.nan])
+
+
+def test_curve_band_needs_two_seeds():
+  ys = np.array([[1.0, 2.0, 3.0], [3.0, 4.0, np.nan]])
+  mean, lo, hi, count = stats.curve_band(ys, n_boot=200)
+  np.testing.assert_allclose(mean, [2.0, 3.0, 3.0])
+  np.testing.assert_array_equal(count, [2, 2, 1])
+  assert np.isnan(lo[2]) and np.isnan(hi[2])
+  assert lo[0] <= 2.0 <= hi[0]
+
+
+def test_normalisation_dm_control_only():
+  assert stats.max_return("walker_walk") == 1000.0
+  assert stats.max_return("hopper") is None  # Brax: no fixed maximum
+  assert stats.normalize_scores({"walker_walk": [500.0], "ant": [3000.0]}) == \
+      {"walker_walk": pytest.approx([0.5])}
+
+
+# --- loading ---------------------------------------------------------------------------------
+
+def test_torn_last_line_tolerated(tmp_path):
+  d = make_run(tmp_path, "r0")
+  with open(d / "metrics.jsonl", "a") as f:
+    f.write('{"schema_version": 1, "actor_st')
+  (run,) = load_runs([tmp_path])
+  assert run.evals()[1].tolist() == [100.0, 400.0, 800.0]
+
+
+def test_malformed_middle_line_names_file_and_line(tmp_path):
+  d = make_run(tmp_path, "r0")
+  lines = (d / "metrics.jsonl").read_text().splitlines()
+  lines[2] = "{not json"
+  (d / "metrics.jsonl").write_text("\n".join(lines) + "\n")
+  with pytest.raises(LogFormatError, match=r"metrics\.jsonl:3:"):
+    report.build_report([tmp_path], tmp_path / "out")
+
+
+def test_empty_inputs_raise(tmp_path):
+  with pytest.raises(LogFormatError):
+    report.build_report([], tmp_path / "out")
+  (tmp_path / "empty").mkdir()
+  with pytest.raises(LogFormatError, match="no run directories"):
+    report.build_report([tmp_path / "empty"], tmp_path / "out")
+  assert report.report_main([str(tmp_path / "empty"), "-o", str(tmp_path / "out")]) == 2
+
+
+def test_return_at_budget_ignores_runs_short_of_it(tmp_path):
+  make_run(tmp_path, "done", returns=(100.0, 200.0, 300.0))
+  make_run(tmp_path, "short", returns=(100.0,), status="running")
+  done, short = load_runs([tmp_path])
+  assert return_at_budget(done, "actor_steps", 120_000) == 200.0
+  assert np.isnan(return_at_budget(short, "actor_steps", 120_000))
+
+
+# --- report ----------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def runs_root(tmp_path_factory):
+  root = tmp_path_factory.mktemp("runs")
+  finals = {0: 700.0, 1: 800.0, 2: 900.0}
+  for seed, final in finals.items():
+    make_run(root, f"d4pg_s{seed}", seed=seed, returns=(100.0, 500.0, final))
+    make_run(root, f"ddpg_s{seed}", seed=seed, variant="ddpg", algo="ddpg",
+             returns=(50.0, 100.0, 150.0 + seed))
+    make_run(root, f"walker_s{seed}", task="walker_walk", seed=seed, returns=(200.0, 950.0))
+    make_run(root, f"n1_s{seed}", seed=seed, variant="d4pg_n1_uniform",
+             algo_config={"n_step": 1, "prioritized": False, "critic": "categorical"},
+             returns=(80.0, 300.0, 600.0))
+    make_run(root, f"mog_s{seed}", seed=seed, variant="d4pg_mog",
+             algo_config={"n_step": 5, "prioritized": True, "critic": "mixture_of_gaussians"},
+             returns=(90.0, 450.0, 750.0))
+  make_run(root, "xss", variant="<script>alert(1)</script>", algo="d4pg", returns=(1.0, 2.0),
+           status="running")
+  return root
+
+
+@pytest.fixture(scope="module")
+def built(runs_root, tmp_path_factory):
+  before = tree_digest(runs_root)
+  out = tmp_path_factory.mktemp("out")
+  index = report.build_report([runs_root], out)
+  assert tree_digest(runs_root) == before, "the report modified its inputs"
+  return index
+
+
+def test_final_return_table_mean_and_ci(runs_root):
+  runs = load_runs([runs_root])
+  header, rows = report.final_return_table(runs)
+  row = next(r for r in rows if r[:2] == ["cartpole_swingup", "d4pg"])
+  assert row[2] == "3" and row[3] == "800.0"
+  point, lo, hi = stats.bootstrap_ci([700.0, 800.0, 900.0])
+  assert row[4] == f"[{lo:.1f}, {hi:.1f}]"
+  assert 700.0 <= lo < 800.0 < hi <= 900.0
+
+
+def test_threshold_table(runs_root):
+  runs = load_runs([runs_root])
+  _, rows = report.threshold_table(runs, report.DEFAULT_THRESHOLDS)
+  d4pg = next(r for r in rows if r[:2] == ["cartpole_swingup", "d4pg"])
+  # Mean curve: 100, 500, 800 at 10, 20, 30 s -> reaches 800 at 30 s; seeds 1 and 2 reach it.
+  assert d4pg[3:] == ["30.0", "150000", "2/3"]
+  walker = next(r for r in rows if r[0] == "walker_walk")
+  assert walker[3:] == ["20.0", "100000", "3/3"]
+
+
+def test_aggregates_and_probability_of_improvement(runs_root):
+  scores, skipped = report.normalised_scores(load_runs([runs_root]))
+  assert skipped == []
+  _, rows = report.aggregate_table(scores)
+  ddpg = next(r for r in rows if r[0] == "ddpg")
+  assert ddpg[5].startswith("0.00")  # DDPG is dominated by D4PG on cartpole
+
+
+def test_report_outputs(built):
+  out = built.parent
+  assert built.name == "index.html" and built.stat().st_size > 1000
+  assert (out / "summary.md").read_text().startswith("# d4pg-bench report")
+  for name in ("returns_vs_wall_clock_s", "returns_vs_actor_steps", "critic_comparison",
+               "performance_profile"):
+    for ext in ("png", "svg"):
+      assert (out / f"{name}.{ext}").stat().st_size > 1000, name
+  text = built.read_text()
+  assert "<script>" not in text
+  assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+  assert "data:image/png;base64," in text
+  assert "http://" not in text and "https://" not in text
+
+
+def test_report_main(runs_root, tmp_path, capsys):
+  assert report.report_main([str(runs_root), "-o", str(tmp_path / "o"),
+                             "--threshold", "walker_walk=500"]) == 0
+  assert "| walker_walk | d4pg | 500 |" in (tmp_path / "o" / "summary.md").read_text()
+
+
+def test_figure_marks_unfinished_runs(tmp_path):
+  make_run(tmp_path, "a", status="running")
+  make_run(tmp_path, "b", seed=1)
+  fig = figures.return_grid(load_runs([tmp_path]), "actor_steps", "t")
+  labels = [t.get_text() for t in fig.legends[0].get_texts()]
+  assert labels == ["d4pg (running)"]
+  png, svg = figures.save_figure(fig, tmp_path / "figs", "f")
+  assert png.stat().st_size > 0 and svg.stat().st_size > 0
+
+
+def test_report_is_reproducible(runs_root, built, tmp_path):
+  again = report.build_report([runs_root], tmp_path / "again")
+  assert again.read_text() == built.read_text()
+
+
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="needs /usr/bin/chromium")
+def test_index_html_loads_in_chromium_without_console_errors(built, tmp_path):
+  cmd = [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr",
+         "--v=0", "--dump-dom", built.as_uri()]
+  proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  assert "d4pg-bench report" in proc.stdout
+  console = [l for l in proc.stderr.splitlines() if "CONSOLE" in l or "Uncaught" in l]
+  assert not console, "\n".join(console)
+
+
+# --- check -----------------------------------------------------------------------------------
+
+def write_thresholds(path, body):
+  path.write_text(body)
+  return str(path)
+
+
+_ENTRY = """[[cpu]]
+benchmark = "quick"
+task = "cartpole_swingup"
+variant = "d4pg"
+metric = "eval_return_at"
+budget_actor_steps = 100000
+bound = {bound}
+direction = "min"
+"""
+
+
+def test_check_pass_fail_and_missing(runs_root, tmp_path, capsys):
+  # d4pg at 100k actor steps: 500 for every seed.
+  ok = write_thresholds(tmp_path / "ok.toml", _ENTRY.format(bound=450))
+  assert check.check_main([str(runs_root), "--thresholds", ok]) == 0
+  assert "PASS" in capsys.readouterr().out
+  bad = write_thresholds(tmp_path / "bad.toml", _ENTRY.format(bound=550))
+  assert check.check_main([str(runs_root), "--thresholds", bad, "--section", "cpu"]) == 1
+  assert "FAIL" in capsys.readouterr().out
+  gone = write_thresholds(tmp_path / "gone.toml",
+                          _ENTRY.format(bound=1).replace('"d4pg"', '"nope"'))
+  assert check.check_main([str(runs_root), "--thresholds", gone]) == 2
+  err = capsys.readouterr().err
+  assert "no matching runs" in err and "nope" in err
+
+
+def test_check_time_to_return_and_gpu_section(runs_root, tmp_path, capsys):
+  body = """[[cpu]]
+benchmark = "quick"
+task = "walker_walk"
+variant = "d4pg"
+metric = "time_to_return"
+return_threshold = 900
+bound = 25
+direction = "max"
+
+[[gpu]]
+benchmark = "quick"
+task = "walker_walk"
+variant = "d4pg"
+metric = "time_to_return"
+return_threshold = 900
+bound = 25
+direction = "max"
+"""
+  path = write_thresholds(tmp_path / "t.toml", body)
+  assert check.check_main([str(runs_root), "--thresholds", path]) == 0
+  assert "section gpu: skipped" in capsys.readouterr().out
+  assert check.check_main([str(runs_root), "--thresholds", path, "--section", "gpu"]) == 2
+
+
+def test_check_rejects_bad_entries(runs_root, tmp_path, capsys):
+  path = write_thresholds(tmp_path / "x.toml", _ENTRY.format(bound=1).replace("min", "up"))
+  assert check.check_main([str(runs_root), "--thresholds", path]) == 2
+  assert "direction 'up'" in capsys.readouterr().err
+
+
+def test_repo_thresholds_file_parses():
+  repo = pathlib.Path(__file__).resolve().parents[1]
+  t = check.load_thresholds(repo / "thresholds.toml")
+  assert [e["task"] for e in t["cpu"]] == ["cartpole_swingup"] and t["gpu"] == []
+
+
+def test_reports_never_import_algorithms():
+  code = ("import sys, reports.report, reports.check; "
+          "bad = [m for m in sys.modules if m.split('.')[0] in ('algorithms', 'jax')]; "
+          "assert not bad, bad")
+  subprocess.run([sys.executable, "-c", code], check=True,
+                 cwd=pathlib.Path(__file__).resolve().parents[1])
