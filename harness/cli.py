@@ -7,6 +7,7 @@ chosen task, so ``--help`` shows the values that will actually run.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
 from typing import Sequence
@@ -77,7 +78,7 @@ def train_main(argv: Sequence[str]) -> int:
 
   resume = _peek(argv, "--resume", "")
   if resume:
-    return _fail(lambda: _resume(resume))
+    return _fail(lambda: _resume(resume, _resume_overrides(argv)))
   defaults = RunConfig()
   algo, task = _peek(argv, "--algo", defaults.algo), _peek(argv, "--task", defaults.task)
   try:
@@ -92,14 +93,34 @@ def train_main(argv: Sequence[str]) -> int:
       "TrainArgs", [("run", RunConfig), ("algo_config", entry.config_cls)], frozen=True)
 
   try:
-    args = tyro.cli(TrainArgs, args=list(argv), prog="d4pg-bench train",
-                    default=TrainArgs(run=dataclasses.replace(defaults, algo=algo, task=task),
-                                      algo_config=algo_defaults),
-                    config=(tyro.conf.OmitArgPrefixes,))
+    with _one_line_config_errors():
+      args = tyro.cli(TrainArgs, args=list(argv), prog="d4pg-bench train",
+                      default=TrainArgs(run=dataclasses.replace(defaults, algo=algo, task=task),
+                                        algo_config=algo_defaults),
+                      config=(tyro.conf.OmitArgPrefixes,))
   except ValueError as e:  # a config's own check (e.g. v_min >= v_max)
     print(f"d4pg-bench: error: {e}", file=sys.stderr)
     return 2
   return _fail(lambda: _train(args.run, args.algo_config))
+
+
+def _one_line_config_errors():
+  """Makes a config's own check (a ValueError in ``__post_init__``) reach us as a ValueError.
+
+  tyro catches it and draws a multi-line box; its parse-error hook lets it be re-raised so
+  that the error is the usual one line. Argument-level failures (a flag that does not parse)
+  keep tyro's box, which names the flag.
+  """
+  try:
+    from tyro._errors import InstantiationFailure, on_parse_error
+  except ImportError:  # a tyro without the hook: its box stays
+    return contextlib.nullcontext()
+
+  def hook(event) -> None:
+    if isinstance(event, InstantiationFailure) and event.argument is None:
+      raise ValueError(event.message)
+
+  return on_parse_error(hook)
 
 
 def _train(run, algo_config) -> None:
@@ -110,7 +131,35 @@ def _train(run, algo_config) -> None:
     print(d)
 
 
-def _resume(run_dir: str) -> None:
+_RESUME_OVERRIDES = {"env_steps": int, "minutes": float, "progress": str}
+"""RunConfig fields that may be given beside --resume: the budget (and the display)."""
+
+
+def _resume_overrides(argv: Sequence[str]) -> dict:
+  """The --env-steps / --minutes / --progress given beside --resume; any other flag is an error."""
+  overrides, i = {}, 0
+  while i < len(argv):
+    flag, value = argv[i], None
+    if "=" in flag:
+      flag, value = flag.split("=", 1)
+    elif i + 1 < len(argv):
+      value, i = argv[i + 1], i + 1
+    i += 1
+    name = flag.lstrip("-").replace("-", "_")
+    if name == "resume":
+      continue
+    allowed = ", ".join("--" + n.replace("_", "-") for n in _RESUME_OVERRIDES)
+    if not flag.startswith("--") or name not in _RESUME_OVERRIDES or value is None:
+      raise ValueError(f"'{flag}' cannot be given with --resume, which reuses the run's saved "
+                       f"config; only {allowed} may change")
+    try:
+      overrides[name] = _RESUME_OVERRIDES[name](value)
+    except ValueError:
+      raise ValueError(f"{flag} expects a number, got '{value}'") from None
+  return overrides
+
+
+def _resume(run_dir: str, overrides: dict | None = None) -> None:
   import pathlib
 
   from algorithms.registry import get_algorithm
@@ -121,8 +170,12 @@ def _resume(run_dir: str) -> None:
   d = pathlib.Path(run_dir)
   config = logs.read_json(d / logs.CONFIG)
   fields = {f.name for f in dataclasses.fields(RunConfig)}
-  run = RunConfig(**{k: v for k, v in config["run"].items() if k in fields},
-                  seed=config["seed"], seeds=1, out=str(d.parent))
+  saved = {k: v for k, v in config["run"].items() if k in fields}
+  run = RunConfig(**{**saved, **(overrides or {})}, seed=config["seed"], seeds=1,
+                  out=str(d.parent))
+  if run.run_name(run.seed) != d.name:  # train() would start a fresh run beside it
+    raise ValueError(f"{d}: its config names the run '{run.run_name(run.seed)}'; resume it "
+                     "under that directory name")
   cls = get_algorithm(config["algo"]).config_cls
   algo_config = cls(**{k: tuple(v) if isinstance(v, list) else v
                        for k, v in config["algo_config"].items()})

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import math
 import pathlib
 import signal
@@ -275,7 +276,9 @@ def _prepare_dir(d: pathlib.Path, config: dict, resume: bool) -> None:
     if not resume:
       raise FileExistsError(f"{d} already holds a run; pass --resume to continue it or "
                             "choose another --out")
-    diff = [k for k in _IDENTITY if old.get(k) != config.get(k)]
+    # Compare as JSON: the saved file has lists where the config has tuples (layer sizes).
+    new = json.loads(json.dumps(config, default=logs._jsonable))
+    diff = [k for k in _IDENTITY if old.get(k) != new.get(k)]
     if diff:
       raise ValueError(f"{d} belongs to another config (differs in {', '.join(diff)}); "
                        "resume it with its own settings or choose another --out")

@@ -1,0 +1,112 @@
+"""bench-learner: D4PG learner updates/s, and where the full loop's time goes.
+
+1. Learner updates/s at each batch size with prioritized replay on and off, on a full
+   replay table (R = 1e6, 51 atoms, default networks): U updates in one jitted scan.
+2. The full training iteration at K parallel envs, split into simulation + acting
+   (``_act``), learning (``_learn``) and everything else (full - act - learn: replay
+   insertion, priority writes, counters, host syncs).
+
+  python -m benchmarks.bench_learner --task cartpole_swingup --backend mjx \
+      --batch-sizes 256 512 --num-envs 1024 4096 --out benchmarks/results/learner.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+
+import jax
+import jax.numpy as jnp
+
+from algorithms.d4pg import replay as replay_lib
+from algorithms.d4pg.variants import build, defaults
+from benchmarks.common import timed, write
+from tasks import get_task, make_env
+
+
+def _filled(algo, key):
+  """A state whose replay table is full of random transitions, so every item is sampleable."""
+  state = algo.init(key)
+  r = state.replay
+  t, k = r.reward.shape
+  ks = jax.random.split(key, 4)
+  full = r.replace(
+      obs=jax.random.normal(ks[0], r.obs.shape), next_obs=jax.random.normal(ks[1], r.obs.shape),
+      action=jax.random.uniform(ks[2], r.action.shape, minval=-1, maxval=1),
+      reward=jax.random.uniform(ks[3], r.reward.shape),
+      priority=jnp.ones_like(r.priority), num_rows=jnp.int32(t), insert_row=jnp.int32(0))
+  return state.replace(replay=full)
+
+
+def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs) -> dict:
+  spec = get_task(task)
+  cfg = dataclasses.replace(defaults("d4pg", spec), batch_size=batch, prioritized=prioritized,
+                            replay_size=replay_size, num_envs=num_envs)
+  algo = build(make_env(spec, backend), cfg)
+  state = _filled(algo, jax.random.PRNGKey(0))
+
+  def learn(state, key):
+    return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]
+
+  compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1))
+  return {"part": "learner", "task": task, "batch": batch, "prioritized": prioritized,
+          "replay_size": replay_size, "num_atoms": cfg.num_atoms, "updates": updates,
+          "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
+          "samples_per_s": round(updates * batch / run_s)}
+
+
+def loop_split(task, backend, num_envs, replay_size, iterations) -> dict:
+  spec = get_task(task)
+  cfg = dataclasses.replace(defaults("d4pg", spec), num_envs=num_envs, replay_size=replay_size)
+  algo = build(make_env(spec, backend), cfg)
+  state = _filled(algo, jax.random.PRNGKey(0))
+
+  def repeat(fn):
+    return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
+
+  parts = {"full": algo.train_iteration, "act": algo._act, "learn": algo._learn}
+  times, compiles = {}, {}
+  for name, fn in parts.items():
+    compiles[name], times[name], _ = timed(repeat(fn), state, repeats=2)
+  steps = iterations * algo.steps_per_iteration
+  other = max(times["full"] - times["act"] - times["learn"], 0.0)
+  return {"part": "loop", "task": task, "backend": backend, "num_envs": num_envs,
+          "updates_per_iteration": cfg.updates_per_iteration,
+          "replay_ratio": cfg.effective_replay_ratio, "batch": cfg.batch_size,
+          "env_steps_per_s": round(steps / times["full"]),
+          "act_fraction": round(times["act"] / times["full"], 3),
+          "learn_fraction": round(times["learn"] / times["full"], 3),
+          "other_fraction": round(other / times["full"], 3),
+          "compile_s": round(sum(compiles.values()), 1)}
+
+
+def main(argv=None) -> int:
+  p = argparse.ArgumentParser(prog="bench-learner", description=__doc__.splitlines()[0])
+  p.add_argument("--task", default="cartpole_swingup")
+  p.add_argument("--backend", default="mjx")
+  p.add_argument("--batch-sizes", nargs="+", type=int, default=[256, 512])
+  p.add_argument("--num-envs", nargs="+", type=int, default=[1024, 4096])
+  p.add_argument("--replay-size", type=int, default=1_000_000)
+  p.add_argument("--updates", type=int, default=500)
+  p.add_argument("--iterations", type=int, default=10)
+  p.add_argument("--skip-loop", action="store_true")
+  p.add_argument("--out", default=None)
+  a = p.parse_args(argv)
+  rows = []
+  for batch in a.batch_sizes:
+    for prioritized in (True, False):
+      rows.append(learner_rate(a.task, a.backend, batch, prioritized, a.updates,
+                               a.replay_size, 1024))
+      print(rows[-1], file=sys.stderr, flush=True)
+  if not a.skip_loop:
+    for k in a.num_envs:
+      rows.append(loop_split(a.task, a.backend, k, a.replay_size, a.iterations))
+      print(rows[-1], file=sys.stderr, flush=True)
+  write(a.out, "bench-learner", rows,
+        "python -m benchmarks.bench_learner " + " ".join(argv or sys.argv[1:]))
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())

@@ -1,0 +1,64 @@
+"""bench-sim: raw simulator throughput, the ceiling of every training loop.
+
+Env steps/s with uniform random actions inside one jitted ``lax.scan`` (automatic resets
+included), per task, backend and batch size; compile time is reported apart.
+
+  python -m benchmarks.bench_sim --tasks cartpole_swingup cheetah_run --backends mjx warp \
+      --batch-sizes 1024 4096 8192 --steps 200 --out benchmarks/results/sim.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import jax
+import jax.numpy as jnp
+
+from benchmarks.common import timed, write
+from tasks import get_task, make_env
+
+
+def rollout_fn(env, batch: int, steps: int):
+  def run(state, key):
+    def step(state, key):
+      action = jax.random.uniform(key, (batch, env.spec.action_size), minval=-1, maxval=1)
+      state, result = env.step(state, action)
+      return state, result.reward.mean()
+    return jax.lax.scan(step, state, jax.random.split(key, steps))
+  return run
+
+
+def measure(task: str, backend: str, batch: int, steps: int) -> dict:
+  env = make_env(get_task(task), backend)
+  state = env.reset(jax.random.PRNGKey(0), batch)
+  compile_s, run_s, _ = timed(rollout_fn(env, batch, steps), state, jax.random.PRNGKey(1))
+  return {"task": task, "backend": backend, "batch": batch, "steps": steps,
+          "compile_s": round(compile_s, 2), "run_s": round(run_s, 4),
+          "env_steps_per_s": round(batch * steps / run_s)}
+
+
+def main(argv=None) -> int:
+  p = argparse.ArgumentParser(prog="bench-sim", description=__doc__.splitlines()[0])
+  p.add_argument("--tasks", nargs="+", default=["cartpole_swingup"])
+  p.add_argument("--backends", nargs="+", default=["mjx"])
+  p.add_argument("--batch-sizes", nargs="+", type=int, default=[1024, 4096, 8192])
+  p.add_argument("--steps", type=int, default=100, help="env steps per env in the scan")
+  p.add_argument("--out", default=None, help="JSON file for the results")
+  a = p.parse_args(argv)
+  rows = []
+  for task in a.tasks:
+    for backend in a.backends:
+      for batch in a.batch_sizes:
+        try:
+          row = measure(task, backend, batch, a.steps)
+        except Exception as e:  # keep measuring the rest; the failure is part of the table
+          row = {"task": task, "backend": backend, "batch": batch, "error": str(e)[:300]}
+        print(row, file=sys.stderr, flush=True)
+        rows.append(row)
+  write(a.out, "bench-sim", rows, "python -m benchmarks.bench_sim " + " ".join(argv or sys.argv[1:]))
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())

@@ -1,0 +1,45 @@
+"""Shared pieces of the benchmarks: timing with compilation apart, result files."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import pathlib
+import sys
+import time
+from typing import Any, Callable
+
+import jax
+
+from harness.meta import device_info, git_commit, versions
+
+
+def timed(fn: Callable, *args, repeats: int = 3) -> tuple[float, float, Any]:
+  """(compile_s, best run_s, output) of jitted ``fn``; compilation is never in run_s."""
+  t = time.perf_counter()
+  compiled = jax.jit(fn).lower(*args).compile()
+  compile_s = time.perf_counter() - t
+  out = jax.block_until_ready(compiled(*args))  # warm-up
+  best = float("inf")
+  for _ in range(repeats):
+    t = time.perf_counter()
+    out = jax.block_until_ready(compiled(*args))
+    best = min(best, time.perf_counter() - t)
+  return compile_s, best, out
+
+
+def header(command: str) -> dict[str, Any]:
+  return {"command": command, "date": datetime.date.today().isoformat(),
+          "git_commit": git_commit(), "versions": versions(), **device_info()}
+
+
+def write(path: str | None, name: str, rows: list[dict], command: str) -> None:
+  """Writes ``rows`` with provenance as JSON (and prints them) so a number can be re-run."""
+  record = {**header(command), "rows": rows}
+  text = json.dumps(record, indent=2)
+  print(text)
+  if path:
+    p = pathlib.Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(text)
+  sys.stdout.flush()

@@ -1,0 +1,212 @@
+"""Tests for the D4PG family: config checks, variant defaults, the training loop, learning."""
+
+import dataclasses
+import functools
+import re
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from algorithms.d4pg import replay as replay_lib
+from algorithms.d4pg.config import D4PGConfig
+from algorithms.d4pg.variants import build, defaults
+from tasks.registry import get_task
+
+# ---------------------------------------------------------------- config and variants
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (dict(num_atoms=1), "num_atoms must be >= 2, got 1"),
+    (dict(v_min=10.0, v_max=10.0), "v_min (10.0) must be < v_max (10.0)"),
+    (dict(v_min=5.0, v_max=-5.0), "v_min (5.0) must be < v_max (-5.0)"),
+    (dict(batch_size=2048, replay_size=1024, min_replay_size=100, num_envs=1),
+     "batch_size (2048) must be <= replay_size (1024)"),
+    (dict(n_step=0), "n_step must be >= 1, got 0"),
+    (dict(critic="quantile"),
+     "critic must be one of categorical, mixture_of_gaussians, scalar, got 'quantile'"),
+    (dict(replay_size=4096, min_replay_size=100, num_envs=1024),
+     "replay_size (4096) must hold more than max(n_step, unroll_length) steps"),
+    (dict(discount=1.5), "discount must be in [0, 1], got 1.5"),
+    (dict(min_replay_size=2_000_000), "min_replay_size (2000000) must be <= replay_size"),
+])
+def test_impossible_config_raises_with_a_clear_message(overrides, message):
+  """Each impossible value raises ValueError naming the field and the offending value."""
+  with pytest.raises(ValueError, match=re.escape(message)):
+    D4PGConfig(**overrides)
+
+
+def test_variant_defaults():
+  """d4pg / d3pg / ddpg switches, and the paper's simple vs hard hyperparameter groups."""
+  simple, hard = get_task("cartpole_swingup"), get_task("humanoid_run")
+  got = {name: defaults(name, simple) for name in ("d4pg", "d3pg", "ddpg")}
+  summary = {n: (c.critic, c.n_step, c.prioritized, c.num_envs) for n, c in got.items()}
+  assert summary == {"d4pg": ("categorical", 5, True, 1024), "d3pg": ("scalar", 5, True, 1024),
+                     "ddpg": ("scalar", 1, False, 1)}
+  # DDPG: one update per env step, i.e. 64 updates of 256 per 64-step unroll of one actor.
+  assert got["ddpg"].updates_per_iteration == 64 and got["ddpg"].effective_replay_ratio == 256
+  # Simple group; support = [0, 1] x (1 - 0.99^1000) / 0.01 = [0, 99.996] rounded out to 100.
+  c = got["d4pg"]
+  assert (c.actor_lr, c.critic_lr, c.batch_size, c.num_atoms) == (1e-4, 1e-4, 256, 51)
+  assert (c.v_min, c.v_max, c.discount) == (0.0, 100.0, 0.99)
+  for name in ("d4pg", "d3pg", "ddpg"):
+    h = defaults(name, hard)
+    assert (h.actor_lr, h.critic_lr, h.batch_size, h.num_atoms) == (5e-5, 5e-5, 512, 101), name
+    assert (h.v_min, h.v_max) == (0.0, 100.0), name
+  with pytest.raises(ValueError, match="unknown variant 'd5pg'"):
+    defaults("d5pg", simple)
+
+
+# ---------------------------------------------------------------- on the MJX env
+
+_SEEDS = 2
+# The learning-test size (one compile per variant, shared by the smoke and seed tests):
+# 32 envs x 4 steps per iteration, 8 updates of 128 (replay ratio 8), Acme's network sizes.
+# (Actor 64-64 / critic 128-128 halves the time but reached only ~120-280 in 1000 iterations.)
+_CI = dict(num_envs=32, unroll_length=4, replay_size=100_000, min_replay_size=1000,
+           replay_ratio=8, batch_size=128, actor_lr=3e-4, critic_lr=3e-4)
+# Tiny size for the mixture head and the target / actor refresh periods: 4 envs x 2 steps,
+# 2 updates of 8 per iteration, targets copied every 3 learner steps, actors every 4.
+_TINY = dict(critic="mixture_of_gaussians", num_envs=4, unroll_length=2, replay_size=256,
+             min_replay_size=16, replay_ratio=2, batch_size=8, actor_layers=(16, 16),
+             critic_layers=(16, 16), t_target=3, t_actors=4)
+
+
+@functools.lru_cache(maxsize=None)
+def _agent(name):
+  """(env, algo, jit(vmap(init)), jit(vmap(train_iteration))) for 'd4pg', 'd3pg' or 'tiny'."""
+  from tasks.env import make_env
+  spec = get_task("cartpole_swingup")
+  env = make_env(spec, "mjx")
+  if name == "tiny":
+    algo = build(env, dataclasses.replace(defaults("d4pg", spec), **_TINY), "tiny")
+  else:
+    algo = build(env, dataclasses.replace(defaults(name, spec), **_CI), name)
+  return env, algo, jax.jit(jax.vmap(algo.init)), jax.jit(jax.vmap(algo.train_iteration))
+
+
+def _keys(seed):
+  return jax.random.split(jax.random.PRNGKey(seed), _SEEDS)
+
+
+def _equal(a, b):
+  return all(np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)))
+
+
+@pytest.mark.parametrize("name,critic,first_ready", [
+    # CI: ready once (4 i - (5 - 1)) x 32 >= 1000 items, i.e. at iteration 9 (4 i - 4 >= 31.25).
+    ("d4pg", "categorical", 9), ("d3pg", "scalar", 9),
+    # Tiny: (2 i - 4) x 4 >= 16 at iteration 4.
+    ("tiny", "mixture_of_gaussians", 4)])
+def test_train_iteration_runs_and_counts(name, critic, first_ready):
+  """Each head trains: finite metrics; actor steps +K*unroll, learner steps +U once ready."""
+  _, algo, init, step = _agent(name)
+  c = algo.config
+  assert c.critic == critic
+  k_u = c.num_envs * c.unroll_length
+  updates = c.updates_per_iteration
+  assert updates == {"tiny": 2}.get(name, 8)
+  state = init(_keys(0))
+  learned = 0
+  for i in range(1, first_ready + 2):
+    state, metrics = step(state)
+    learned += updates if i >= first_ready else 0
+    np.testing.assert_array_equal(state.actor_steps, i * k_u)
+    np.testing.assert_array_equal(state.learner_steps, learned)
+    for key, value in metrics.items():
+      assert value.shape == (_SEEDS,), key
+      if key != "episode_return":  # NaN while no training episode has ended yet
+        assert np.all(np.isfinite(value)), (i, key, value)
+    if i < first_ready:
+      assert np.all(metrics["critic_loss"] == 0.0), i
+  assert np.all(metrics["critic_loss"] != 0.0)
+  # N-step discounts 0.99^5 = 0.951 (no episode ends within 1000 steps of cartpole).
+  np.testing.assert_allclose(metrics["n_step_discount_mean"], 0.99**5, rtol=1e-5)
+  np.testing.assert_array_equal(
+      replay_lib.num_sampleable(jax.tree.map(lambda x: x[0], state.replay), c.n_step),
+      (c.unroll_length * (first_ready + 1) - (c.n_step - 1)) * c.num_envs)
+
+
+def test_target_and_actor_params_refresh_on_their_periods():
+  """t_target = 3: target == online exactly at learner steps 0, 3, 6, ...; t_actors = 4 alike."""
+  _, algo, init, step = _agent("tiny")
+  state = init(_keys(1))
+  for _ in range(3):  # 6 rows written, 8 items sampleable, no learning yet
+    state, _ = step(state)
+  assert int(state.learner_steps[0]) == 0
+  learner_step = jax.jit(jax.vmap(algo._learner_step))
+  history = [state.params]
+  for s in range(1, 8):
+    state, _ = learner_step(state, jax.vmap(jax.random.fold_in, (0, None))(_keys(2), s))
+    history.append(state.params)
+    assert int(state.learner_steps[0]) == s
+    assert not _equal(history[s], history[s - 1]), s  # online params move every step
+    # The target is the online params of the last multiple of 3, the actors' of 4.
+    assert _equal(state.target, history[s - s % 3]), s
+    assert _equal(state.target, state.params) == (s % 3 == 0), s
+    assert _equal(state.behaviour, history[s - s % 4].actor), s
+    assert _equal(state.behaviour, state.params.actor) == (s % 4 == 0), s
+  # Through train_iteration (2 updates each): learner steps 2, 4, 6.
+  state = init(_keys(1))
+  for i in range(1, 7):
+    state, _ = step(state)
+    steps = int(state.learner_steps[0])
+    assert steps == max(0, 2 * (i - 3)), i
+    assert _equal(state.target, state.params) == (steps % 3 == 0), i
+    assert _equal(state.behaviour, state.params.actor) == (steps % 4 == 0), i
+
+
+def test_same_seed_same_params():
+  """Two independent inits and runs from one seed agree bitwise after learning began."""
+  _, _, init, step = _agent("d4pg")
+
+  def run():
+    state = init(_keys(7))
+    for _ in range(11):  # learning starts at iteration 9: 24 learner steps
+      state, _ = step(state)
+    return state
+
+  a, b = run(), run()
+  assert int(a.learner_steps[0]) == 24
+  assert _equal(a.params, b.params) and _equal(a.target, b.target)
+  np.testing.assert_array_equal(a.replay.priority, b.replay.priority)
+  # The two seeds in the batch differ.
+  first = lambda tree, i: jax.tree.map(lambda x: x[i], tree)
+  assert not _equal(first(a.params, 0), first(a.params, 1))
+
+
+# ---------------------------------------------------------------- learning
+
+_ITERATIONS = 1000  # 128k env steps and 8k learner steps per seed
+_MARGIN = 150.0
+
+
+@pytest.mark.slow
+def test_d4pg_and_d3pg_beat_random_on_cartpole_swingup():
+  """Median eval return over 2 seeds exceeds the random policy's by a clear margin."""
+  from algorithms.random.random_policy import RandomConfig, RandomPolicy
+  from harness.evaluation import evaluate
+
+  env, d4pg, _, _ = _agent("d4pg")
+  _, d3pg, _, _ = _agent("d3pg")
+  # Both variants share the actor network, so one evaluation program serves both.
+  assert d4pg.actor_net == d3pg.actor_net
+  eval_keys = _keys(1)
+  score = jax.jit(jax.vmap(lambda p, k: evaluate(env, d4pg.policy, p, k, 8).returns.mean()))
+  rand = RandomPolicy(env, RandomConfig())
+  baseline = jax.jit(jax.vmap(lambda p, k: evaluate(env, rand.policy, p, k, 8).returns.mean()))(
+      jax.vmap(rand.policy_params)(jax.vmap(rand.init)(_keys(0))), eval_keys)
+  baseline = float(np.median(baseline))
+  returns = {}
+  for name in ("d4pg", "d3pg"):
+    _, algo, init, step = _agent(name)
+    state = init(_keys(0))
+    for _ in range(_ITERATIONS):
+      state, _ = step(state)
+    returns[name] = np.asarray(score(jax.vmap(algo.policy_params)(state), eval_keys))
+  print(f"cartpole_swingup eval returns: random {baseline:.1f}, "
+        + ", ".join(f"{n} {r.round(1).tolist()}" for n, r in returns.items()))
+  # Random scores ~25 of 1000.
+  for name, r in returns.items():
+    assert float(np.median(r)) > baseline + _MARGIN, (name, r, baseline)
