@@ -34,7 +34,9 @@ class AlgorithmEntry:
     return self._module().defaults(self.name, spec)
 
   def build(self, env, config) -> Any:
-    return self._module().build(env, config)
+    """The algorithm, named after this entry (d3pg and ddpg share d4pg's learner)."""
+    algo = self._module().build(env, config)
+    return algo if algo.name == self.name else dataclasses.replace(algo, name=self.name)
 
 
 _ENTRIES = (

@@ -17,6 +17,7 @@ _USAGE = """usage: d4pg-bench COMMAND [ARGS]
 commands:
   tasks    list the registered tasks, their backends, dimensions, support and group
   train    train an algorithm on a task (d4pg-bench train --help)
+  sweep    run a grid of experiments from a TOML spec, resuming where it stopped
   report   turn run directories into figures, tables and an HTML page
   check    check run directories against regression thresholds
 """
@@ -28,7 +29,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(_USAGE)
     return 0
   command, rest = argv[0], argv[1:]
-  commands = {"tasks": tasks_main, "train": train_main, "report": _report, "check": _check}
+  commands = {"tasks": tasks_main, "train": train_main, "sweep": _sweep, "report": _report,
+              "check": _check}
   if command not in commands:
     from tasks.registry import choose
     return _fail(lambda: choose("command", command, commands))
@@ -181,6 +183,11 @@ def _resume(run_dir: str, overrides: dict | None = None) -> None:
                        for k, v in config["algo_config"].items()})
   for path in train(Experiment(run=run, algo_config=algo_config), resume=True):
     print(path)
+
+
+def _sweep(argv: Sequence[str]) -> int:
+  from harness.sweep import sweep_main
+  return sweep_main(list(argv))
 
 
 def _report(argv: Sequence[str]) -> int:

@@ -90,8 +90,6 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
 
   env = make_env(get_task(run.task), run.backend)
   algo = get_algorithm(run.algo).build(env, exp.algo_config)
-  if run.algo in ("d4pg", "d3pg", "ddpg"):
-    algo = dataclasses.replace(algo, name=run.algo)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
   init = jax.jit(jax.vmap(algo.init))
   step = jax.jit(jax.vmap(algo.train_iteration), donate_argnums=0)
@@ -152,7 +150,9 @@ class _Loop:
                         f"{run.variant} {run.task} seeds {self.seeds[0]}..{self.seeds[-1]}")
     progress.message(f"compiled in {self.compile_s:.1f} s; {per_iter} actor steps/iteration")
     pending: list[dict] = []
-    last_log = (iteration, self.wall_clock_s, 0)
+    if iteration == 0:  # the untrained policy: every curve starts from its own floor
+      self._write_lines(state, 0, {}, self._evaluate(state, 0), {})
+    last_log = (iteration, self.wall_clock_s, _learner_steps(state))
     try:
       tic = time.perf_counter()
       while iteration < total_iters:
@@ -229,7 +229,10 @@ class _Loop:
     for i, d in enumerate(self.dirs):
       line = {"actor_steps": int(steps), "learner_steps": int(learner[i]),
               "wall_clock_s": self.wall_clock_s, "compile_s": self.compile_s,
-              "eval_s": self.eval_s, **rates,
+              "eval_s": self.eval_s,
+              # null where no interval was timed (the initial evaluation line)
+              "env_steps_per_s": rates.get("env_steps_per_s"),
+              "updates_per_s": rates.get("updates_per_s"),
               **{f"train/{k}": _finite_or_none(v[i]) for k, v in train_metrics.items()}}
       if eval_result is not None:
         r = np.asarray(eval_result.returns[i])

@@ -96,8 +96,10 @@ class BatchedEnv:
     key, sub = jax.random.split(state.key)
     fresh = jax.vmap(self._reset_one)(jax.random.split(sub, done.shape[0]))
     # The backend's `done` flag must be cleared too: Brax's State carries it.
-    where = lambda new, old: jnp.where(
-        done.reshape(done.shape + (1,) * (old.ndim - 1)) > 0, new, old)
+    def where(new, old):
+      if old.shape[:1] != done.shape:  # not per env: MuJoCo Warp's contact buffers are
+        return old                     # shared by all worlds and rebuilt every step
+      return jnp.where(done.reshape(done.shape + (1,) * (old.ndim - 1)) > 0, new, old)
     physics = jax.tree.map(where, fresh, state.physics)
     keep = 1.0 - done
     return EnvState(physics=physics, obs=physics.obs,
@@ -135,10 +137,12 @@ def make_env(spec: TaskSpec, backend: str) -> BatchedEnv:
     raw = _brax_env(spec)
   else:
     raw = _playground(spec, "jax" if backend == "mjx" else "warp")
-  if raw.action_size != spec.action_size or raw.observation_size != spec.observation_size:
+  # Abstractly: Brax's `observation_size` runs a real, unjitted reset (~30 s on CPU).
+  observation_size = jax.eval_shape(raw.reset, jax.random.PRNGKey(0)).obs.shape[-1]
+  if raw.action_size != spec.action_size or observation_size != spec.observation_size:
     raise RuntimeError(
         f"{spec.name} on {backend}: built env has |A|={raw.action_size}, "
-        f"|X|={raw.observation_size}; the spec says {spec.action_size}, {spec.observation_size}")
+        f"|X|={observation_size}; the spec says {spec.action_size}, {spec.observation_size}")
   return BatchedEnv(spec=spec, backend=backend, _reset_one=raw.reset, _step_one=raw.step)
 
 

@@ -98,7 +98,11 @@ def check_backend(spec: TaskSpec, backend: str) -> None:
   """Raises a one-line error if ``backend`` cannot run ``spec``."""
   choose("backend", backend, BACKENDS)
   if not spec.available:
-    raise UnknownChoiceError(f"task '{spec.name}' is not available yet: {spec.unavailable_reason}")
+    names = sorted(t.name for t in available_tasks(backend))
+    close = difflib.get_close_matches(spec.name, names, n=1)
+    hint = f" Did you mean '{close[0]}'?" if close else ""
+    raise UnknownChoiceError(f"task '{spec.name}' is not available yet: {spec.unavailable_reason}."
+                             f"{hint} Available on {backend}: {', '.join(names)}")
   if backend not in spec.backends:
     raise UnknownChoiceError(
         f"task '{spec.name}' does not run on backend '{backend}'. Valid: {', '.join(spec.backends)}")

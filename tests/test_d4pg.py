@@ -179,7 +179,9 @@ def test_same_seed_same_params():
 # ---------------------------------------------------------------- learning
 
 _ITERATIONS = 1000  # 128k env steps and 8k learner steps per seed
-_MARGIN = 150.0
+# Measured once (seeds 0, 1): random 31.7; D4PG 860 / 611 (median +705), D3PG 113 / 271
+# (median +160, the scalar critic learns slower). Margins are about half of that.
+_MARGIN = {"d4pg": 300.0, "d3pg": 75.0}
 
 
 @pytest.mark.slow
@@ -209,4 +211,4 @@ def test_d4pg_and_d3pg_beat_random_on_cartpole_swingup():
         + ", ".join(f"{n} {r.round(1).tolist()}" for n, r in returns.items()))
   # Random scores ~25 of 1000.
   for name, r in returns.items():
-    assert float(np.median(r)) > baseline + _MARGIN, (name, r, baseline)
+    assert float(np.median(r)) > baseline + _MARGIN[name], (name, r, baseline)

@@ -1,0 +1,229 @@
+"""``d4pg-bench sweep``: run a grid of experiments described by a TOML spec, resumably.
+
+The grid is tasks x backends x variants; the seeds of a cell run inside one experiment
+(``RunConfig.seeds``, vmapped). Rerunning the same command skips finished cells, resumes
+cells that hold a checkpoint and starts the rest. The whole spec is validated before
+anything runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+import sys
+import tomllib
+from typing import Any, Sequence
+
+from harness import checkpoint, logs
+from harness.config import RunConfig
+
+_SWEEP_KEYS = {"name", "out", "tasks", "backends", "seeds", "env_steps", "eval_every", "run"}
+_REQUIRED_SWEEP_KEYS = ("name", "tasks", "backends")
+_VARIANT_KEYS = {"name", "algo", "config", "env_steps"}
+_GRID_FIELDS = {"algo", "task", "backend", "seeds", "out", "name", "benchmark", "env_steps",
+                "eval_every"}
+"""RunConfig fields the grid sets; ``[sweep.run]`` may set any other."""
+
+
+class SpecError(ValueError):
+  """An invalid sweep spec; the message names the spec file and the entry."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+  """One grid cell: a resolved experiment and where it stands."""
+  index: int
+  total: int
+  exp: Any  # harness.train.Experiment
+
+  @property
+  def label(self) -> str:
+    run = self.exp.run
+    return f"[{self.index}/{self.total}] {run.task} {run.backend} {run.variant}"
+
+
+def load_spec(path: pathlib.Path) -> dict[str, Any]:
+  """Reads the TOML spec; a missing or malformed file is a SpecError."""
+  try:
+    with open(path, "rb") as f:
+      return tomllib.load(f)
+  except OSError as e:
+    raise SpecError(f"{path}: cannot read ({e.strerror})") from None
+  except tomllib.TOMLDecodeError as e:
+    raise SpecError(f"{path}: not valid TOML ({e})") from None
+
+
+def _check_keys(where: str, table: Any, allowed: set[str]) -> None:
+  if not isinstance(table, dict):
+    raise SpecError(f"{where}: must be a table")
+  unknown = sorted(set(table) - allowed)
+  if unknown:
+    raise SpecError(f"{where}: unknown key '{unknown[0]}' (allowed: {', '.join(sorted(allowed))})")
+
+
+def _tuples(config: dict[str, Any]) -> dict[str, Any]:
+  """TOML lists become tuples (the config classes' sequence fields are tuples)."""
+  return {k: tuple(v) if isinstance(v, list) else v for k, v in config.items()}
+
+
+def _algo_config(where: str, algo: str, task: str, overrides: dict[str, Any]) -> Any:
+  """The variant's config for ``task``: the task's defaults, then the spec's overrides."""
+  from algorithms.registry import get_algorithm
+  from tasks import get_task
+  entry = get_algorithm(algo)
+  defaults = entry.defaults(get_task(task))
+  fields = {f.name for f in dataclasses.fields(defaults)}
+  _check_keys(f"{where}.config", overrides, fields)
+  return dataclasses.replace(defaults, **_tuples(overrides))
+
+
+def _run_config(sweep: dict, variant: dict, task: str, backend: str, out: str) -> RunConfig:
+  return RunConfig(
+      algo=variant["algo"], task=task, backend=backend, name=variant.get("name", ""),
+      benchmark=sweep["name"], out=out, seeds=sweep.get("seeds", 1),
+      env_steps=variant.get("env_steps", sweep.get("env_steps", RunConfig.env_steps)),
+      eval_every=sweep.get("eval_every", RunConfig.eval_every), **sweep.get("run", {}))
+
+
+def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> list[Cell]:
+  """Validates the whole spec and returns its cells; any problem is one SpecError."""
+  from harness.train import Experiment
+  from tasks.registry import check_backend
+  from tasks import get_task
+
+  _check_keys(source, spec, {"sweep", "variant"})
+  sweep = spec.get("sweep")
+  _check_keys(f"{source}: [sweep]", sweep, _SWEEP_KEYS)
+  for key in _REQUIRED_SWEEP_KEYS:
+    if key not in sweep:
+      raise SpecError(f"{source}: [sweep]: missing key '{key}'")
+  run_fields = {f.name for f in dataclasses.fields(RunConfig)} - _GRID_FIELDS
+  _check_keys(f"{source}: [sweep.run]", sweep.get("run", {}), run_fields)
+  variants = spec.get("variant", [])
+  if not isinstance(variants, list) or not variants:
+    raise SpecError(f"{source}: needs at least one [[variant]]")
+  out = out or sweep.get("out", f"runs/{sweep['name']}")
+
+  combos = [(t, b, v) for t in sweep["tasks"] for b in sweep["backends"] for v in variants]
+  cells, seen = [], set()
+  for i, (task, backend, variant) in enumerate(combos, start=1):
+    where = f"{source}: [[variant]] '{variant.get('name', '?')}'"
+    try:
+      _check_keys(where, variant, _VARIANT_KEYS)
+      if "algo" not in variant:
+        raise SpecError(f"{where}: missing key 'algo'")
+      check_backend(get_task(task), backend)
+      config = _algo_config(where, variant["algo"], task, variant.get("config", {}))
+      run = _run_config(sweep, variant, task, backend, out)
+    except SpecError:
+      raise
+    except (ValueError, TypeError) as e:
+      raise SpecError(f"{where} on {task} {backend}: {e}") from None
+    if run.run_name(run.seed) in seen:
+      raise SpecError(f"{where}: variant name used twice")
+    seen.add(run.run_name(run.seed))
+    cells.append(Cell(index=i, total=len(combos), exp=Experiment(run=run, algo_config=config)))
+  return cells
+
+
+def _run_dirs(run: RunConfig) -> list[pathlib.Path]:
+  return [pathlib.Path(run.out) / run.run_name(s) for s in range(run.seed, run.seed + run.seeds)]
+
+
+def _finished(d: pathlib.Path, env_steps: int) -> bool:
+  """Whether ``d`` holds a finished run whose last metrics line reached the budget."""
+  try:
+    if logs.read_json(d / logs.META).get("status") != "finished":
+      return False
+    rows = logs.read_metrics(d / logs.METRICS)
+  except (logs.LogFormatError, OSError):
+    return False
+  return bool(rows) and rows[-1]["actor_steps"] >= env_steps
+
+
+def cell_action(run: RunConfig) -> str:
+  """skip (every seed finished), resume (checkpoints), restart (dirs, no checkpoint) or start."""
+  dirs = _run_dirs(run)
+  if all(_finished(d, run.env_steps) for d in dirs):
+    return "skip"
+  if all((d / checkpoint.FILE).is_file() for d in dirs):
+    return "resume"
+  if any((d / logs.CONFIG).is_file() for d in dirs):
+    return "restart"
+  return "start"
+
+
+def _clear_metrics(run: RunConfig) -> None:
+  """Before a restart from scratch, drops lines that no checkpoint backs."""
+  for d in _run_dirs(run):
+    if (d / logs.METRICS).is_file():
+      (d / logs.METRICS).write_text("")
+
+
+def run_cell(cell: Cell, action: str) -> None:
+  from harness.train import train
+  if action == "restart":
+    _clear_metrics(cell.exp.run)
+  train(cell.exp, resume=action != "start")
+
+
+def _parse_args(argv: Sequence[str]) -> tuple[str, str | None, bool]:
+  spec, out, dry, i = None, None, False, 0
+  argv = list(argv)
+  while i < len(argv):
+    a = argv[i]
+    if a == "--dry-run":
+      dry = True
+    elif a == "--out" and i + 1 < len(argv):
+      out, i = argv[i + 1], i + 1
+    elif a.startswith("--out="):
+      out = a.split("=", 1)[1]
+    elif a.startswith("-") or spec is not None:
+      raise SpecError(f"unexpected argument '{a}'; usage: d4pg-bench sweep SPEC.toml "
+                      "[--out DIR] [--dry-run]")
+    else:
+      spec = a
+    i += 1
+  if spec is None:
+    raise SpecError("usage: d4pg-bench sweep SPEC.toml [--out DIR] [--dry-run]")
+  return spec, out, dry
+
+
+def sweep_main(argv: Sequence[str]) -> int:
+  """Entry point of ``d4pg-bench sweep``; returns the exit status."""
+  if argv and argv[0] in ("-h", "--help"):
+    print("usage: d4pg-bench sweep SPEC.toml [--out DIR] [--dry-run]")
+    return 0
+  try:
+    source, out, dry = _parse_args(argv)
+    cells = build_grid(load_spec(pathlib.Path(source)), source, out)
+  except SpecError as e:
+    print(f"d4pg-bench: error: {e}", file=sys.stderr)
+    return 2
+  if dry:
+    for c in cells:
+      print(f"{c.label}: {cell_action(c.exp.run)}  ({c.exp.run.seeds} seeds, "
+            f"{c.exp.run.env_steps} steps -> {c.exp.run.out})")
+    return 0
+  return _run_all(cells, source, out)
+
+
+def _run_all(cells: list[Cell], source: str, out: str | None) -> int:
+  from harness.train import Interrupted
+  again = f"d4pg-bench sweep {source}" + (f" --out {out}" if out else "")
+  for c in cells:
+    action = cell_action(c.exp.run)
+    print(f"{c.label}: {'skip (finished)' if action == 'skip' else action}", flush=True)
+    if action == "skip":
+      continue
+    try:
+      run_cell(c, action)
+    except (KeyboardInterrupt, Interrupted):
+      print(f"d4pg-bench: sweep interrupted at {c.label}; rerun the same command to resume: "
+            f"{again}", file=sys.stderr)
+      return 130
+    except (ValueError, FileExistsError, RuntimeError, OSError) as e:
+      print(f"d4pg-bench: error: {c.label}: {e}", file=sys.stderr)
+      return 1
+  print(f"sweep done: {len(cells)} cells")
+  return 0

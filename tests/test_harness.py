@@ -1,0 +1,428 @@
+"""Tests for the experiment harness: CLI, run directories, resume, interruption, failures."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+import shutil
+import signal
+import time
+
+import flax.serialization
+import flax.struct
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import tasks
+from harness import checkpoint, cli, logs
+from harness import train as train_lib
+from harness.config import RunConfig
+from harness.evaluation import evaluate
+from tasks.env import BatchedEnv
+
+TASK, BACKEND = "cartpole_swingup", "mjx"
+
+# A D4PG small enough for CPU: 16 actor steps and one learner update per iteration.
+TINY_D4PG = dict(num_envs=4, unroll_length=4, replay_size=4000, min_replay_size=64,
+                 batch_size=32, replay_ratio=2.0, actor_layers=(32, 32), critic_layers=(32, 32))
+TINY_D4PG_FLAGS = ["--num-envs", 4, "--unroll-length", 4, "--replay-size", 4000,
+                   "--min-replay-size", 64, "--batch-size", 32, "--replay-ratio", 2,
+                   "--actor-layers", 32, 32, "--critic-layers", 32, 32]
+EVAL_EVERY, EVAL_ENVS = 320, 2
+N, M = 640, 320  # first leg, then the resumed extension (both multiples of EVAL_EVERY)
+
+# The random baseline through the CLI: 256 envs x 16 steps = 4096 actor steps per iteration.
+RANDOM_FLAGS = ["train", "--algo", "random", "--task", TASK, "--backend", BACKEND,
+                "--eval-every", 8192, "--eval-envs", 4]
+RANDOM_RUN = f"{TASK}-{BACKEND}-random-seed0"
+
+
+def _d4pg(out, env_steps: int) -> train_lib.Experiment:
+  run = RunConfig(algo="d4pg", task=TASK, backend=BACKEND, env_steps=env_steps,
+                  eval_every=EVAL_EVERY, eval_envs=EVAL_ENVS, out=str(out), progress="none")
+  return train_lib.resolve(run, TINY_D4PG)
+
+
+def _arrays(run_dir: pathlib.Path) -> tuple[int, dict[str, np.ndarray]]:
+  payload = flax.serialization.msgpack_restore((run_dir / checkpoint.FILE).read_bytes())
+  return payload["iteration"], payload["arrays"]
+
+
+def _assert_same_checkpoint(a: pathlib.Path, b: pathlib.Path) -> None:
+  it_a, arrays_a = _arrays(a)
+  it_b, arrays_b = _arrays(b)
+  assert it_a == it_b
+  assert arrays_a.keys() == arrays_b.keys()
+  assert any(k.startswith(".params") for k in arrays_a)
+  for k in arrays_a:  # bitwise: params, optimiser, replay, env physics, RNG, counters
+    np.testing.assert_array_equal(arrays_a[k], arrays_b[k], err_msg=k)
+
+
+def _evals(run_dir: pathlib.Path) -> list[tuple]:
+  return [(r["actor_steps"], r["learner_steps"], r["eval_return_mean"], r["eval_return_std"])
+          for r in logs.read_metrics(run_dir / logs.METRICS) if "eval_return_mean" in r]
+
+
+def _status(run_dir: pathlib.Path) -> str:
+  return logs.read_json(run_dir / logs.META)["status"]
+
+
+def _snapshot(run_dir: pathlib.Path) -> dict[str, bytes]:
+  return {str(p.relative_to(run_dir)): p.read_bytes() for p in sorted(run_dir.rglob("*"))
+          if p.is_file()}
+
+
+def _one_error_line(stderr: str) -> str:
+  lines = stderr.strip().splitlines()
+  assert len(lines) == 1, stderr
+  assert lines[0].startswith("d4pg-bench: error: ")
+  return lines[0]
+
+
+# ---------------------------------------------------------------- random baseline, CLI
+
+
+@pytest.fixture(scope="module")
+def random_run(cli, tmp_path_factory):
+  out = tmp_path_factory.mktemp("random")
+  proc = cli(*RANDOM_FLAGS, "--env-steps", 20000, "--out", out)
+  assert proc.returncode == 0, proc.stderr
+  return out, proc
+
+
+def test_random_baseline_end_to_end(random_run):
+  """`d4pg-bench train --algo random` writes one run directory: config.json with the resolved
+  config, meta.json with status finished, and metrics.jsonl lines in the logs.py schema."""
+  out, proc = random_run
+  assert [p.name for p in out.iterdir()] == [RANDOM_RUN]
+  d = out / RANDOM_RUN
+  assert proc.stdout.strip() == str(d)
+  config = logs.read_json(d / logs.CONFIG)
+  assert (config["algo"], config["task"], config["backend"], config["seed"]) == (
+      "random", TASK, BACKEND, 0)
+  assert config["schema_version"] == logs.SCHEMA_VERSION
+  assert config["run"]["env_steps"] == 20000 and config["algo_config"]["num_envs"] == 256
+  meta = logs.read_json(d / logs.META)
+  assert meta["status"] == "finished" and meta["backend"] == BACKEND
+  assert meta["device_platform"] == "cpu" and "jax" in meta["versions"]
+  assert (d / checkpoint.FILE).is_file()
+
+  rows = logs.read_metrics(d / logs.METRICS)
+  steps = [r["actor_steps"] for r in rows]
+  assert steps == [8192, 16384, 20480]  # an evaluation every 8192 steps and at the end
+  for r in rows:
+    assert r["schema_version"] == logs.SCHEMA_VERSION
+    assert all(k in r for k in logs.REQUIRED_FIELDS)
+    assert r["learner_steps"] == 0  # nothing is learned
+    assert r["compile_s"] == rows[0]["compile_s"] > 0
+    assert r["env_steps_per_s"] > 0 and r["updates_per_s"] == 0
+    assert math.isfinite(r["train/reward_mean"])
+    assert r["eval_return_count"] == 4
+    assert 0.0 <= r["eval_return_mean"] <= 1000.0 and r["eval_return_std"] >= 0
+  for key in ("wall_clock_s", "eval_s"):
+    values = [r[key] for r in rows]
+    assert values == sorted(values) and values[0] > 0, key
+
+
+# ---------------------------------------------------------------- bad input
+
+
+def test_cli_unknown_algorithm_subprocess(cli, tmp_path):
+  """An unknown --algo exits with code 2 and one stderr line naming the valid algorithms,
+  before anything is written."""
+  proc = cli("train", "--algo", "d4pgg", "--out", tmp_path / "runs")
+  assert proc.returncode == 2
+  line = _one_error_line(proc.stderr)
+  assert "unknown algorithm 'd4pgg'" in line and "Did you mean 'd4pg'?" in line
+  assert all(a in line for a in ("d3pg", "d4pg", "ddpg", "ppo", "random"))
+  assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("flags, expected", [
+    (["--task", "cartpole_swingupp"], "Did you mean 'cartpole_swingup'?"),
+    (["--backend", "mjz"], "Did you mean 'mjx'? Valid: brax, mjx, warp"),
+    (["--task", "ant", "--backend", "mjx"], "does not run on backend 'mjx'. Valid: brax"),
+    (["--task", "cheetah_walk"], "not available yet"),
+], ids=["task", "backend", "task-backend", "unavailable"])
+def test_cli_unknown_choice(flags, expected, tmp_path, capsys):
+  """Unknown or impossible task / backend choices: exit 2, one line naming the valid choices,
+  no run directory."""
+  assert cli.main(["train", *flags, "--out", str(tmp_path / "runs")]) == 2
+  assert expected in _one_error_line(capsys.readouterr().err)
+  assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("flags, expected", [
+    (["--num-atoms", "1"], "num_atoms must be >= 2, got 1"),
+    (["--v-min", "5", "--v-max", "1"], "v_min (5.0) must be < v_max (1.0)"),
+    (["--batch-size", "5000", "--replay-size", "4000"], "batch_size (5000) must be <= "
+                                                        "replay_size (4000)"),
+    (["--n-step", "0"], "n_step must be >= 1, got 0"),
+    (["--env-steps", "0"], "env_steps must be > 0, got 0"),
+], ids=["atoms", "support", "batch", "n-step", "env-steps"])
+def test_cli_impossible_hyperparameters(flags, expected, tmp_path, capsys):
+  """A config's own check fails as one error line (not tyro's multi-line box), exit 2, and no
+  run directory is created."""
+  assert cli.main(["train", "--algo", "d4pg", *flags, "--out", str(tmp_path / "runs")]) == 2
+  assert expected in _one_error_line(capsys.readouterr().err)
+  assert not (tmp_path / "runs").exists()
+
+
+def test_cli_existing_run_without_resume(random_run, capsys):
+  """Training into a directory that holds a run, without --resume, fails with one line that
+  names --resume, and leaves every file of the run untouched."""
+  out, _ = random_run
+  before = _snapshot(out / RANDOM_RUN)
+  argv = ["train", *map(str, RANDOM_FLAGS[1:]), "--env-steps", "20000", "--out", str(out)]
+  assert cli.main(argv) == 2
+  line = _one_error_line(capsys.readouterr().err)
+  assert "already holds a run" in line and "--resume" in line
+  assert _snapshot(out / RANDOM_RUN) == before
+
+
+def test_cli_resume_rejects_other_flags(random_run, tmp_path, capsys):
+  """Beside --resume only the budget may change: another flag, a bad number or a directory
+  with no run fail with one line."""
+  d = random_run[0] / RANDOM_RUN
+  before = _snapshot(d)
+  assert cli.main(["train", "--resume", str(d), "--num-envs", "8"]) == 2
+  assert "'--num-envs' cannot be given with --resume" in _one_error_line(capsys.readouterr().err)
+  assert cli.main(["train", "--resume", str(d), "--env-steps", "lots"]) == 2
+  assert "--env-steps expects a number" in _one_error_line(capsys.readouterr().err)
+  assert cli.main(["train", "--resume", str(tmp_path / "nothing")]) == 2
+  assert "config.json: missing" in _one_error_line(capsys.readouterr().err)
+  assert _snapshot(d) == before
+
+
+# ---------------------------------------------------------------- resume equivalence
+
+
+@pytest.fixture(scope="module")
+def d4pg_runs(compile_cache, tmp_path_factory):
+  """Tiny D4PG on cartpole: A trained N steps then resumed to N+M; B trained N+M in one go;
+  C a copy of A after N steps, for the CLI resume."""
+  root = tmp_path_factory.mktemp("d4pg")
+  (a,) = train_lib.train(_d4pg(root / "a", N))
+  assert _status(a) == "finished"
+  assert _arrays(a)[0] == N // 16
+  c = root / "c" / a.name
+  shutil.copytree(a, c)
+  assert train_lib.train(_d4pg(root / "a", N + M), resume=True) == [a]
+  (b,) = train_lib.train(_d4pg(root / "b", N + M))
+  return a, b, c
+
+
+def test_resume_matches_one_go(d4pg_runs):
+  """Training N steps then resuming to N+M gives bitwise the same checkpoint (params,
+  optimiser, replay, env, RNG) and the same evaluation returns as N+M in one go."""
+  a, b, _ = d4pg_runs
+  _assert_same_checkpoint(a, b)
+  assert _arrays(b)[0] == (N + M) // 16
+  evals = _evals(b)
+  assert [e[0] for e in evals] == [320, 640, 960]
+  assert evals[-1][1] > 0  # the learner did update
+  assert _evals(a) == evals
+  meta = logs.read_json(a / logs.META)
+  assert meta["status"] == "finished" and meta["resumed"] == 1
+  steps = [r["actor_steps"] for r in logs.read_metrics(a / logs.METRICS)]
+  assert steps == sorted(set(steps))  # no line repeated by the resumption
+  assert logs.read_json(a / logs.CONFIG)["run"]["env_steps"] == N + M
+
+
+def test_cli_resume_with_new_budget(d4pg_runs, cli):
+  """`d4pg-bench train --resume RUN_DIR --env-steps N+M` continues the run to the new budget
+  and matches the one-go run bitwise."""
+  _, b, c = d4pg_runs
+  proc = cli("train", "--resume", c, "--env-steps", N + M, "--progress", "none")
+  assert proc.returncode == 0, proc.stderr
+  assert proc.stdout.strip() == str(c)
+  _assert_same_checkpoint(c, b)
+  assert _evals(c) == _evals(b)
+  assert _status(c) == "finished"
+
+
+def test_cli_tiny_d4pg_flags_match_the_api(d4pg_runs):
+  """The CLI flags used in the docs for a tiny D4PG resolve to the config the API tests run."""
+  args = [str(x) for x in TINY_D4PG_FLAGS]
+  config = logs.read_json(d4pg_runs[1] / logs.CONFIG)["algo_config"]
+  for i in range(0, len(args), 2):
+    name = args[i][2:].replace("-", "_")
+    if name.endswith("layers"):
+      continue
+    assert float(config[name]) == float(args[i + 1]), name
+  assert config["actor_layers"] == config["critic_layers"] == [32, 32]
+
+
+# ---------------------------------------------------------------- interruption
+
+
+def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path):
+  """SIGTERM after the first metrics line: the run checkpoints, exits non-zero with status
+  'interrupted' and a stderr line naming how to resume; resuming it then finishes."""
+  del random_run  # compiles the same programs first (shared cache)
+  d = tmp_path / RANDOM_RUN
+  proc = cli(*RANDOM_FLAGS, "--env-steps", 10**9, "--log-every", 4096, "--out", tmp_path,
+             "--progress", "plain", popen=True)
+  try:
+    deadline = time.monotonic() + 300
+    while not ((d / logs.METRICS).is_file() and (d / logs.METRICS).read_text().endswith("\n")):
+      assert proc.poll() is None, proc.communicate()
+      assert time.monotonic() < deadline, "no metrics line within 300 s"
+      time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=300)
+  finally:
+    if proc.poll() is None:
+      proc.kill()
+  assert proc.returncode == 2
+  assert f"resume with: d4pg-bench train --resume {d}" in stderr
+  assert _status(d) == "interrupted"
+  assert "interrupted at" in logs.read_json(d / logs.META)["error"]
+  iteration, _ = _arrays(d)
+  stopped = iteration * 4096
+  assert logs.read_metrics(d / logs.METRICS)[-1]["actor_steps"] == stopped
+
+  done = cli("train", "--resume", d, "--env-steps", stopped + 8192, "--progress", "none")
+  assert done.returncode == 0, done.stderr
+  meta = logs.read_json(d / logs.META)
+  assert meta["status"] == "finished" and meta["resumed"] == 1
+  steps = [r["actor_steps"] for r in logs.read_metrics(d / logs.METRICS)]
+  assert steps[-1] == stopped + 8192 and steps == sorted(set(steps))
+  assert _arrays(d)[0] == iteration + 2
+
+
+# ---------------------------------------------------------------- failures
+
+
+def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path, monkeypatch):
+  """Parameters that turn NaN after the first checkpoint stop the run with a NonFiniteError
+  naming the actor step and the quantity; status 'failed'; the checkpoint before is kept."""
+  run_loop = train_lib._Loop.run
+
+  def poisoned_run(self, state, iteration, stop):
+    real_step, calls = self.step, [iteration]
+
+    def step(state):
+      calls[0] += 1
+      if calls[0] == 21:  # first iteration after the checkpoint at 320 steps
+        state = state.replace(params=jax.tree.map(lambda x: x * jnp.nan, state.params))
+      return real_step(state)
+
+    self.step = step
+    return run_loop(self, state, iteration, stop)
+
+  monkeypatch.setattr(train_lib._Loop, "run", poisoned_run)
+  with pytest.raises(train_lib.NonFiniteError) as e:
+    train_lib.train(_d4pg(tmp_path, N))
+  msg = str(e.value)
+  assert "\n" not in msg
+  assert "non-finite train/critic_loss at actor step 640" in msg
+  d = tmp_path / _d4pg(tmp_path, N).run.run_name(0)
+  assert str(d / checkpoint.FILE) in msg
+  meta = logs.read_json(d / logs.META)
+  assert meta["status"] == "failed" and meta["error"] == msg
+  iteration, arrays = _arrays(d)
+  assert iteration == 20
+  assert all(np.all(np.isfinite(v)) for k, v in arrays.items() if k.startswith(".params"))
+  assert [r["actor_steps"] for r in logs.read_metrics(d / logs.METRICS)] == [320]
+
+
+def test_checkpoint_errors(tmp_path):
+  """A missing, corrupt, truncated or foreign checkpoint is a one-line CheckpointError; a
+  good one round-trips."""
+  state = {"params": {"w": np.arange(6.0, dtype=np.float32).reshape(2, 3)},
+           "replay": np.ones(4, np.float32), "steps": np.int32(7)}
+  with pytest.raises(checkpoint.CheckpointError, match="no checkpoint to resume from"):
+    checkpoint.load(tmp_path, state)
+  path = checkpoint.save(tmp_path, state, iteration=3, with_replay=True)
+  restored, iteration = checkpoint.load(tmp_path, jax.tree.map(np.zeros_like, state))
+  assert iteration == 3
+  jax.tree.map(np.testing.assert_array_equal, restored, state)
+
+  good = path.read_bytes()
+  for damaged in (b"not a checkpoint", good[: len(good) // 2], b""):
+    path.write_bytes(damaged)
+    with pytest.raises(checkpoint.CheckpointError) as e:
+      checkpoint.load(tmp_path, state)
+    assert "corrupt checkpoint" in str(e.value) and "\n" not in str(e.value)
+
+  path.write_bytes(good)
+  foreign = {**state, "params": {"w": np.zeros((3, 3), np.float32)}}
+  with pytest.raises(checkpoint.CheckpointError, match="has shape .* another config"):
+    checkpoint.load(tmp_path, foreign)
+  with pytest.raises(checkpoint.CheckpointError, match="no value for .* another config"):
+    checkpoint.load(tmp_path, {**state, "extra": np.zeros(1)})
+
+
+def test_resume_from_corrupt_checkpoint(d4pg_runs, tmp_path):
+  """Resuming a run whose checkpoint is damaged fails with a CheckpointError before training,
+  leaving its metrics and status as they were."""
+  b = d4pg_runs[1]
+  d = tmp_path / b.name
+  shutil.copytree(b, d)
+  (d / checkpoint.FILE).write_bytes(b"\x93garbage")
+  metrics, meta = (d / logs.METRICS).read_bytes(), (d / logs.META).read_bytes()
+  with pytest.raises(checkpoint.CheckpointError) as e:
+    train_lib.train(_d4pg(tmp_path, N + M + EVAL_EVERY), resume=True)
+  assert "corrupt checkpoint" in str(e.value) and "\n" not in str(e.value)
+  assert (d / logs.METRICS).read_bytes() == metrics and (d / logs.META).read_bytes() == meta
+
+
+# ---------------------------------------------------------------- evaluation
+
+
+def test_evaluate_is_deterministic(fast_compile):
+  """Evaluating a deterministic policy twice with the same key gives identical returns, one
+  full episode per env; another key (another start) gives other returns."""
+  env = tasks.make_env(tasks.get_task("pendulum_swingup"), "mjx")
+  policy = lambda params, obs: jnp.tanh(obs @ params)
+  params, key = jnp.full((3, 1), 0.7), jax.random.PRNGKey(3)
+  run = fast_compile(lambda p, k: evaluate(env, policy, p, k, 3), params, key)
+  first, second = jax.device_get(run(params, key)), jax.device_get(run(params, key))
+  np.testing.assert_array_equal(first.returns, second.returns)
+  assert first.returns.shape == (3,)
+  np.testing.assert_array_equal(first.lengths, [1000] * 3)
+  assert np.all((first.returns >= 0) & (first.returns <= 1000))
+  other = jax.device_get(run(params, jax.random.PRNGKey(4)))
+  assert not np.array_equal(other.returns, first.returns)
+
+
+@flax.struct.dataclass
+class _Countdown:
+  """A toy env: reward 1 per step, done after ``horizon`` steps (per env, drawn at reset)."""
+  obs: jax.Array
+  reward: jax.Array
+  done: jax.Array
+  t: jax.Array
+  horizon: jax.Array
+
+
+def _countdown_env(episode_length: int) -> BatchedEnv:
+  def reset(key):
+    return _Countdown(obs=jnp.zeros(3), reward=jnp.float32(0), done=jnp.float32(0),
+                      t=jnp.int32(0), horizon=jax.random.randint(key, (), 2, 2 * episode_length))
+
+  def step(s, action):
+    t = s.t + 1
+    return s.replace(obs=jnp.full(3, t, jnp.float32), reward=1.0 + 0.0 * action.sum(),
+                     done=(t >= s.horizon).astype(jnp.float32), t=t)
+
+  spec = dataclasses.replace(tasks.get_task("pendulum_swingup"), episode_length=episode_length)
+  return BatchedEnv(spec=spec, backend="mjx", _reset_one=reset, _step_one=step)
+
+
+def test_evaluate_counts_one_episode_per_env():
+  """Each eval env contributes exactly its first episode: the one that ends by termination
+  (and auto-resets into more episodes) or by the time limit; later episodes are not counted."""
+  env, key, n = _countdown_env(episode_length=20), jax.random.PRNGKey(0), 16
+  result = jax.device_get(jax.jit(
+      lambda k: evaluate(env, lambda p, obs: jnp.zeros((obs.shape[0], 1)), None, k, n))(key))
+  horizon = np.asarray(env.reset(key, n).physics.horizon)  # evaluate resets with this key
+  expected = np.minimum(horizon, 20)
+  assert (horizon < 10).any() and (horizon > 20).any()  # some envs end twice, some truncate
+  np.testing.assert_array_equal(result.lengths, expected)
+  np.testing.assert_array_equal(result.returns, expected)

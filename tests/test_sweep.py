@@ -1,0 +1,119 @@
+"""Tests of ``d4pg-bench sweep``: spec validation, dry run, and a tiny resumable sweep."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+from harness import logs
+from harness.cli import main
+
+_SPEC = """
+[sweep]
+name = "tiny"
+out = "{out}"
+tasks = ["pendulum_swingup"]
+backends = ["mjx"]
+seeds = 2
+env_steps = 2000
+eval_every = 1000
+{extra_sweep}
+[sweep.run]
+eval_envs = 2
+progress = "none"
+
+[[variant]]
+name = "rand"
+algo = "{algo}"
+{extra_variant}
+[variant.config]
+num_envs = 8
+unroll_length = {unroll}
+"""
+
+
+def _write(tmp_path: pathlib.Path, algo="random", unroll="4", extra_sweep="",
+           extra_variant="") -> tuple[pathlib.Path, pathlib.Path]:
+  out = tmp_path / "runs"
+  spec = tmp_path / "spec.toml"
+  spec.write_text(_SPEC.format(out=out, algo=algo, unroll=unroll, extra_sweep=extra_sweep,
+                               extra_variant=extra_variant))
+  return spec, out
+
+
+@pytest.mark.parametrize("kwargs, needle", [
+    ({"extra_sweep": "colour = 1"}, "unknown key 'colour'"),
+    ({"extra_variant": "colour = 1"}, "unknown key 'colour'"),
+    ({"algo": "d5pg"}, "unknown algorithm 'd5pg'"),
+    ({"unroll": "0"}, "unroll_length"),
+])
+def test_invalid_spec_is_one_line_exit_2(tmp_path, capsys, kwargs, needle):
+  if kwargs.get("unroll") == "0":  # the random config has no check; use D4PG's
+    kwargs = {"algo": "d4pg", "unroll": "0"}
+  spec, out = _write(tmp_path, **kwargs)
+  assert main(["sweep", str(spec)]) == 2
+  err = capsys.readouterr().err.strip()
+  assert len(err.splitlines()) == 1
+  assert str(spec) in err and needle in err
+  assert not out.exists()
+
+
+def test_unknown_config_key_names_the_variant(tmp_path, capsys):
+  spec, out = _write(tmp_path, extra_variant="")
+  spec.write_text(spec.read_text() + "n_stepz = 3\n")
+  assert main(["sweep", str(spec)]) == 2
+  err = capsys.readouterr().err
+  assert "'rand'" in err and "n_stepz" in err and not out.exists()
+
+
+def test_dry_run_lists_the_grid(tmp_path, capsys):
+  spec, out = _write(tmp_path)
+  spec.write_text(spec.read_text().replace('tasks = ["pendulum_swingup"]',
+                                           'tasks = ["pendulum_swingup", "cartpole_swingup"]'))
+  assert main(["sweep", str(spec), "--dry-run"]) == 0
+  lines = capsys.readouterr().out.splitlines()
+  assert lines[0].startswith("[1/2] pendulum_swingup mjx rand: start")
+  assert lines[1].startswith("[2/2] cartpole_swingup mjx rand: start")
+  assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["quick", "control_ablation"])
+def test_shipped_specs_validate(capsys, name):
+  assert main(["sweep", f"sweeps/{name}.toml", "--dry-run"]) == 0
+  lines = capsys.readouterr().out.splitlines()
+  assert len(lines) == {"quick": 2, "control_ablation": 54}[name]
+
+
+def test_interrupted_cell_stops_the_sweep(tmp_path, capsys, monkeypatch):
+  from harness import sweep
+
+  def interrupt(cell, action):
+    raise KeyboardInterrupt
+
+  monkeypatch.setattr(sweep, "run_cell", interrupt)
+  spec, _ = _write(tmp_path)
+  assert main(["sweep", str(spec)]) == 130
+  assert "rerun the same command to resume" in capsys.readouterr().err
+
+
+def test_sweep_runs_then_skips(tmp_path, capsys):
+  spec, out = _write(tmp_path)
+  assert main(["sweep", str(spec)]) == 0
+  assert "[1/1] pendulum_swingup mjx rand: start" in capsys.readouterr().out
+  dirs = sorted(out.iterdir())
+  assert [d.name for d in dirs] == [f"pendulum_swingup-mjx-rand-seed{s}" for s in (0, 1)]
+  before = {d: (d / logs.METRICS).read_text() for d in dirs}
+  for d in dirs:
+    assert logs.read_json(d / logs.META)["status"] == "finished"
+    assert logs.read_metrics(d / logs.METRICS)[-1]["actor_steps"] >= 2000
+    assert logs.read_json(d / logs.CONFIG)["benchmark"] == "tiny"
+
+  assert main(["sweep", str(spec)]) == 0
+  assert "[1/1] pendulum_swingup mjx rand: skip (finished)" in capsys.readouterr().out
+  assert {d: (d / logs.METRICS).read_text() for d in dirs} == before
+
+  # A larger budget resumes the finished runs from their checkpoints.
+  spec.write_text(spec.read_text().replace("env_steps = 2000", "env_steps = 2500"))
+  assert main(["sweep", str(spec), "--dry-run"]) == 0
+  assert "rand: resume" in capsys.readouterr().out

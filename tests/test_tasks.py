@@ -1,0 +1,252 @@
+"""Tests for the task registry and the batched environments on every backend (CPU)."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import tasks
+from harness import cli
+from tasks.env import state_size
+from tasks.registry import REGISTRY, UnknownChoiceError, check_backend
+
+NUM_ENVS = 2
+
+# Compiling these on 2 CPU cores takes well over the median task's ~15 s; they still run by
+# default, and `-m "not slow"` leaves them out.
+_SLOW = {"humanoid_stand", "humanoid_walk", "humanoid_run", "cheetah_run", "fish_swim",
+         "swimmer_swimmer6", "walker_run", "walker_stand", "walker_walk"}
+
+
+def _params(backend):
+  return [pytest.param(t, id=t.name, marks=[pytest.mark.slow] if t.name in _SLOW else [])
+          for t in tasks.available_tasks(backend)]
+
+
+def _rollout(env, num_steps, actions="zeros"):
+  """reset + ``num_steps`` steps in one scan: (first state, last state, per-step outputs)."""
+  a = env.spec.action_size
+
+  def run(key):
+    first = env.reset(key, NUM_ENVS)
+    if actions == "zeros":
+      acts = jnp.zeros((num_steps, NUM_ENVS, a))
+    else:
+      acts = jax.random.uniform(jax.random.fold_in(key, 1), (num_steps, NUM_ENVS, a),
+                                minval=-1.0, maxval=1.0)
+
+    def body(state, action):
+      state, result = env.step(state, action)
+      return state, (result, state.obs, state.episode_step, state.episode_return)
+
+    last, per_step = jax.lax.scan(body, first, acts)
+    return first, last, per_step
+
+  return run
+
+
+def _physics_state_size(env, physics) -> int:
+  """nq + nv of the state the backend actually carries."""
+  data = physics.pipeline_state if env.backend == "brax" else physics.data
+  return data.qpos.shape[-1] + data.qvel.shape[-1]
+
+
+def _check_step_outputs(spec, first, last, per_step, num_steps):
+  result, obs, _, _ = per_step
+  x = spec.observation_size
+  assert first.obs.shape == (NUM_ENVS, x)
+  assert last.obs.shape == (NUM_ENVS, x)
+  assert result.final_obs.shape == (num_steps, NUM_ENVS, x)
+  assert obs.shape == (num_steps, NUM_ENVS, x)
+  for name in ("reward", "termination", "truncation", "episode_return", "episode_length"):
+    assert getattr(result, name).shape == (num_steps, NUM_ENVS), name
+  for name, value in [("first obs", first.obs), ("obs", obs), ("final_obs", result.final_obs),
+                      ("reward", result.reward)]:
+    assert np.all(np.isfinite(np.asarray(value))), f"{spec.name}: non-finite {name}"
+
+
+# ---------------------------------------------------------------- MJX, every task
+
+
+@pytest.mark.parametrize("spec", _params("mjx"))
+def test_mjx_reset_and_step(spec, fast_compile):
+  """Every MJX task resets and steps (jitted, 2 envs, 3 steps) with the spec's |A|, |X| and |S|,
+  finite observations and rewards inside the spec's reward range, and no episode end yet."""
+  env = tasks.make_env(spec, "mjx")
+  key = jax.random.PRNGKey(0)
+  first, last, per_step = jax.device_get(fast_compile(_rollout(env, 3, "uniform"), key)(key))
+  _check_step_outputs(spec, first, last, per_step, 3)
+  result, _, episode_step, _ = per_step
+  np.testing.assert_array_equal(episode_step[-1], [3] * NUM_ENVS)
+  assert not result.truncation.any() and not result.termination.any()
+  lo, hi = spec.reward_range
+  assert np.all((result.reward >= lo - 1e-6) & (result.reward <= hi + 1e-6))
+  assert spec.state_size == state_size(spec, "mjx") == _physics_state_size(env, first.physics)
+
+
+# ---------------------------------------------------------------- other backends
+
+
+def test_warp_smoke(fast_compile):
+  """MuJoCo Warp runs cartpole_swingup on CPU: reset and 2 steps with the spec's shapes,
+  finite values (Warp's contact buffers, shared by all worlds, survive the auto-reset)."""
+  spec = tasks.get_task("cartpole_swingup")
+  try:
+    env = tasks.make_env(spec, "warp")
+  except RuntimeError as e:  # no Warp here: the error must say so in one line
+    assert "warp" in str(e) and "\n" not in str(e)
+    pytest.skip(f"MuJoCo Warp cannot run here: {e}")
+  key = jax.random.PRNGKey(0)
+  first, last, per_step = jax.device_get(fast_compile(_rollout(env, 2, "uniform"), key)(key))
+  _check_step_outputs(spec, first, last, per_step, 2)
+  np.testing.assert_array_equal(per_step[2][-1], [2] * NUM_ENVS)
+  assert spec.state_size == state_size(spec, "warp")
+
+
+@pytest.fixture(scope="module")
+def hopper_rollout(fast_compile):
+  """Brax hopper, zero actions, 300 steps: it falls (terminates) well before that."""
+  spec = tasks.get_task("hopper")
+  env = tasks.make_env(spec, "brax")
+  key = jax.random.PRNGKey(0)
+  return env, jax.device_get(fast_compile(_rollout(env, 300), key)(key))
+
+
+def test_brax_smoke(hopper_rollout):
+  """Brax hopper resets and steps with the spec's |A|, |X|, |S| and finite values."""
+  env, (first, last, per_step) = hopper_rollout
+  _check_step_outputs(env.spec, first, last, per_step, 300)
+  assert env.spec.state_size == state_size(env.spec, "brax")
+  assert env.spec.state_size == _physics_state_size(env, first.physics)
+
+
+def test_brax_termination(hopper_rollout):
+  """A falling hopper reports termination=1, truncation=0 on the step it falls, its final_obs
+  is the pre-reset observation, and the env resets (episode_step 0, return 0) right after."""
+  env, (_, _, (result, obs, episode_step, episode_return)) = hopper_rollout
+  assert result.termination.any(axis=0).all(), "every hopper should fall within 300 steps"
+  assert not result.truncation.any()
+  for k in range(NUM_ENVS):
+    t = int(np.argmax(result.termination[:, k]))  # first fall of env k
+    assert 0 < t < 299
+    assert result.truncation[t, k] == 0
+    assert episode_step[t, k] == 0 and episode_return[t, k] == 0
+    assert result.episode_length[t, k] == t + 1
+    np.testing.assert_allclose(result.episode_return[t, k], result.reward[:t + 1, k].sum(),
+                               rtol=1e-5)
+    assert not np.array_equal(result.final_obs[t, k], obs[t, k])  # obs was reset
+    np.testing.assert_array_equal(result.final_obs[:t, k], obs[:t, k])  # no reset before
+
+
+# ---------------------------------------------------------------- time limit
+
+
+def test_dm_control_truncates_at_episode_length(fast_compile):
+  """pendulum_swingup over 1000 steps in one scan: no termination, truncation exactly at step
+  1000, final_obs is the pre-reset observation, and the env auto-resets (episode_step 0)."""
+  spec = tasks.get_task("pendulum_swingup")
+  assert spec.episode_length == 1000
+  env = tasks.make_env(spec, "mjx")
+  key = jax.random.PRNGKey(1)
+  first, last, (result, obs, episode_step, episode_return) = jax.device_get(
+      fast_compile(_rollout(env, 1000, "uniform"), key)(key))
+  assert not result.termination.any()
+  np.testing.assert_array_equal(result.truncation[:-1], 0)
+  np.testing.assert_array_equal(result.truncation[-1], 1)
+  np.testing.assert_array_equal(result.done[-1], 1)
+  # Before the limit the next obs is the true one; at the limit the state holds a fresh reset.
+  np.testing.assert_array_equal(result.final_obs[:-1], obs[:-1])
+  assert not np.allclose(result.final_obs[-1], obs[-1])
+  np.testing.assert_array_equal(episode_step[-2], [999] * NUM_ENVS)
+  np.testing.assert_array_equal(episode_step[-1], [0] * NUM_ENVS)
+  np.testing.assert_array_equal(episode_return[-1], 0)
+  np.testing.assert_array_equal(result.episode_length[-1], [1000] * NUM_ENVS)
+  np.testing.assert_allclose(result.episode_return[-1], result.reward.sum(axis=0), rtol=1e-5)
+  assert last.episode_step.tolist() == [0] * NUM_ENVS
+  assert np.all(np.isfinite(result.final_obs))
+
+
+# ---------------------------------------------------------------- bad input
+
+
+def _one_line(e) -> str:
+  msg = str(e.value)
+  assert "\n" not in msg
+  return msg
+
+
+def test_unknown_task_names_choices_and_closest():
+  """An unknown task name is an UnknownChoiceError (a ValueError) on one line, naming the
+  closest task and the valid ones."""
+  with pytest.raises(UnknownChoiceError) as e:
+    tasks.get_task("cartpole_swingupp")
+  msg = _one_line(e)
+  assert isinstance(e.value, ValueError)
+  assert "Did you mean 'cartpole_swingup'?" in msg
+  assert all(name in msg for name in REGISTRY)
+
+
+def test_unknown_backend_names_choices_and_closest():
+  """An unknown backend is a one-line UnknownChoiceError naming the closest and valid backends,
+  raised before any environment is built."""
+  spec = tasks.get_task("cartpole_swingup")
+  with pytest.raises(UnknownChoiceError) as e:
+    tasks.make_env(spec, "mjz")
+  msg = _one_line(e)
+  assert "Did you mean 'mjx'?" in msg
+  assert all(b in msg for b in tasks.BACKENDS)
+
+
+def test_backend_the_task_does_not_run_on():
+  """A Brax-only task on mjx, or a DM Control task on brax, names the backends it runs on."""
+  with pytest.raises(UnknownChoiceError) as e:
+    tasks.make_env(tasks.get_task("ant"), "mjx")
+  assert "Valid: brax" in _one_line(e)
+  with pytest.raises(UnknownChoiceError) as e:
+    check_backend(tasks.get_task("cartpole_swingup"), "brax")
+  assert "Valid: mjx, warp" in _one_line(e)
+
+
+def test_unavailable_task():
+  """A registered task with no port says why, names the closest available task and the
+  available ones, on one line."""
+  spec = tasks.get_task("cheetah_walk")
+  assert not spec.available and spec not in tasks.available_tasks()
+  with pytest.raises(UnknownChoiceError) as e:
+    tasks.make_env(spec, "mjx")
+  msg = _one_line(e)
+  assert spec.unavailable_reason in msg
+  assert "Did you mean 'cheetah_run'?" in msg
+  assert all(t.name in msg for t in tasks.available_tasks("mjx"))
+
+
+def test_registry_backends_are_consistent():
+  """Available tasks name known backends; unavailable ones name none and give a reason."""
+  for t in REGISTRY.values():
+    assert set(t.backends) <= set(tasks.BACKENDS), t.name
+    assert bool(t.backends) == t.available, t.name
+  assert len(tasks.available_tasks("mjx")) == 25
+  assert {t.name for t in tasks.available_tasks("brax")} == {
+      "ant", "halfcheetah", "hopper", "humanoid", "walker2d", "inverted_pendulum"}
+
+
+# ---------------------------------------------------------------- CLI
+
+
+def test_tasks_command_lists_every_task(capsys):
+  """`d4pg-bench tasks` prints one row per registered task with its backends, dimensions,
+  support and group, and marks the unavailable ones."""
+  assert cli.main(["tasks"]) == 0
+  lines = capsys.readouterr().out.splitlines()
+  assert lines[0].split()[:5] == ["task", "backends", "|A|", "|S|", "|X|"]
+  rows = {line.split()[0]: line for line in lines[1:]}
+  assert set(rows) == set(REGISTRY)
+  for t in REGISTRY.values():
+    cells = rows[t.name].split()
+    assert cells[1] == (",".join(t.backends) if t.available else "-")
+    assert cells[2:5] == [str(t.action_size), str(t.state_size), str(t.observation_size)]
+    assert f"[{t.support[0]:g}, {t.support[1]:g}]" in rows[t.name]
+    assert t.group in cells
+    assert ("not available yet" in rows[t.name]) == (not t.available)
