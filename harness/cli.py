@@ -173,8 +173,9 @@ def _resume(run_dir: str, overrides: dict | None = None) -> None:
   config = logs.read_json(d / logs.CONFIG)
   fields = {f.name for f in dataclasses.fields(RunConfig)}
   saved = {k: v for k, v in config["run"].items() if k in fields}
-  run = RunConfig(**{**saved, **(overrides or {})}, seed=config["seed"], seeds=1,
-                  out=str(d.parent))
+  # The directory the run is in now wins over the out it was first written to.
+  run = RunConfig(**{**saved, **(overrides or {}), "seed": config["seed"], "seeds": 1,
+                     "out": str(d.parent)})
   if run.run_name(run.seed) != d.name:  # train() would start a fresh run beside it
     raise ValueError(f"{d}: its config names the run '{run.run_name(run.seed)}'; resume it "
                      "under that directory name")

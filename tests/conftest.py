@@ -2,9 +2,9 @@
 
 Compiling MJX programs dominates these tests on CPU, so two things keep it down:
 
-* ``fast_compile`` compiles a function with XLA's cheapest CPU settings (smoke tests need
-  correct results, not fast code): about half the compile time of the defaults.
-* ``compile_cache`` is a persistent XLA cache shared by every harness run of the session,
+* ``FAST_COMPILE``, XLA's cheapest CPU settings (these tests need correct results, not fast
+  code), about halves compile times; ``fast_compile`` compiles a function with them.
+* ``compile_cache`` is a persistent XLA cache shared by every harness run of a test module,
   in this process and in the ``d4pg-bench`` subprocesses, so each training program is
   compiled once however many runs (resume, interruption, ...) use it.
 """
@@ -37,29 +37,39 @@ def fast_compile():
   return compile_
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def compile_cache(tmp_path_factory):
-  """Turns on a persistent compilation cache for the session; yields its directory."""
+  """For the module: a persistent compilation cache (yields its directory), and the harness's
+  own ``lower(...).compile()`` calls made with FAST_COMPILE."""
   from jax.experimental.compilation_cache import compilation_cache as cc
   path = tmp_path_factory.mktemp("xla-cache")
   old = {name: getattr(jax.config, name) for name in _CACHE_FLAGS}
   for name, value in zip(_CACHE_FLAGS, (str(path), 0.0, 0)):
     jax.config.update(name, value)
   cc.reset_cache()
-  yield path
+  compile_ = jax.stages.Lowered.compile
+
+  def fast(self, compiler_options=None, **kw):
+    return compile_(self, compiler_options={**FAST_COMPILE, **(compiler_options or {})}, **kw)
+
+  with pytest.MonkeyPatch.context() as mp:
+    mp.setattr(jax.stages.Lowered, "compile", fast)
+    yield path
   for name, value in old.items():
     jax.config.update(name, value)
   cc.reset_cache()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def cli(compile_cache):
   """``cli(*args, **popen_kw)``: runs ``d4pg-bench ARGS`` in a subprocess (CompletedProcess).
 
-  The subprocess shares the session's compilation cache; with ``popen=True`` it returns the
-  running ``Popen`` instead of waiting.
+  The subprocess compiles with FAST_COMPILE (as XLA_FLAGS) into the module's compilation
+  cache; with ``popen=True`` it returns the running ``Popen`` instead of waiting.
   """
-  env = {**os.environ, "JAX_PLATFORMS": "cpu", "JAX_COMPILATION_CACHE_DIR": str(compile_cache),
+  flags = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE.items())
+  env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": flags,
+         "JAX_COMPILATION_CACHE_DIR": str(compile_cache),
          "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
          "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0"}
 

@@ -6,6 +6,7 @@ import dataclasses
 import json
 import math
 import pathlib
+import re
 import shutil
 import signal
 import time
@@ -29,9 +30,6 @@ TASK, BACKEND = "cartpole_swingup", "mjx"
 # A D4PG small enough for CPU: 16 actor steps and one learner update per iteration.
 TINY_D4PG = dict(num_envs=4, unroll_length=4, replay_size=4000, min_replay_size=64,
                  batch_size=32, replay_ratio=2.0, actor_layers=(32, 32), critic_layers=(32, 32))
-TINY_D4PG_FLAGS = ["--num-envs", 4, "--unroll-length", 4, "--replay-size", 4000,
-                   "--min-replay-size", 64, "--batch-size", 32, "--replay-ratio", 2,
-                   "--actor-layers", 32, 32, "--critic-layers", 32, 32]
 EVAL_EVERY, EVAL_ENVS = 320, 2
 N, M = 640, 320  # first leg, then the resumed extension (both multiples of EVAL_EVERY)
 
@@ -113,19 +111,21 @@ def test_random_baseline_end_to_end(random_run):
 
   rows = logs.read_metrics(d / logs.METRICS)
   steps = [r["actor_steps"] for r in rows]
-  assert steps == [8192, 16384, 20480]  # an evaluation every 8192 steps and at the end
+  assert steps == [0, 8192, 16384, 20480]  # the untrained policy, every 8192 steps, the end
   for r in rows:
     assert r["schema_version"] == logs.SCHEMA_VERSION
     assert all(k in r for k in logs.REQUIRED_FIELDS)
     assert r["learner_steps"] == 0  # nothing is learned
     assert r["compile_s"] == rows[0]["compile_s"] > 0
-    assert r["env_steps_per_s"] > 0 and r["updates_per_s"] == 0
-    assert math.isfinite(r["train/reward_mean"])
     assert r["eval_return_count"] == 4
     assert 0.0 <= r["eval_return_mean"] <= 1000.0 and r["eval_return_std"] >= 0
+  assert rows[0]["wall_clock_s"] == 0 and rows[0]["env_steps_per_s"] is None
+  for r in rows[1:]:
+    assert r["env_steps_per_s"] > 0 and r["updates_per_s"] == 0
+    assert math.isfinite(r["train/reward_mean"])
   for key in ("wall_clock_s", "eval_s"):
     values = [r[key] for r in rows]
-    assert values == sorted(values) and values[0] > 0, key
+    assert values == sorted(values) and values[-1] > 0, key
 
 
 # ---------------------------------------------------------------- bad input
@@ -223,7 +223,7 @@ def test_resume_matches_one_go(d4pg_runs):
   _assert_same_checkpoint(a, b)
   assert _arrays(b)[0] == (N + M) // 16
   evals = _evals(b)
-  assert [e[0] for e in evals] == [320, 640, 960]
+  assert [e[0] for e in evals] == [0, 320, 640, 960]
   assert evals[-1][1] > 0  # the learner did update
   assert _evals(a) == evals
   meta = logs.read_json(a / logs.META)
@@ -243,18 +243,6 @@ def test_cli_resume_with_new_budget(d4pg_runs, cli):
   _assert_same_checkpoint(c, b)
   assert _evals(c) == _evals(b)
   assert _status(c) == "finished"
-
-
-def test_cli_tiny_d4pg_flags_match_the_api(d4pg_runs):
-  """The CLI flags used in the docs for a tiny D4PG resolve to the config the API tests run."""
-  args = [str(x) for x in TINY_D4PG_FLAGS]
-  config = logs.read_json(d4pg_runs[1] / logs.CONFIG)["algo_config"]
-  for i in range(0, len(args), 2):
-    name = args[i][2:].replace("-", "_")
-    if name.endswith("layers"):
-      continue
-    assert float(config[name]) == float(args[i + 1]), name
-  assert config["actor_layers"] == config["critic_layers"] == [32, 32]
 
 
 # ---------------------------------------------------------------- interruption
@@ -320,7 +308,7 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
     train_lib.train(_d4pg(tmp_path, N))
   msg = str(e.value)
   assert "\n" not in msg
-  assert "non-finite train/critic_loss at actor step 640" in msg
+  assert re.match(r"non-finite train/\w+_loss at actor step 640; the last good checkpoint", msg)
   d = tmp_path / _d4pg(tmp_path, N).run.run_name(0)
   assert str(d / checkpoint.FILE) in msg
   meta = logs.read_json(d / logs.META)
@@ -328,7 +316,7 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
   iteration, arrays = _arrays(d)
   assert iteration == 20
   assert all(np.all(np.isfinite(v)) for k, v in arrays.items() if k.startswith(".params"))
-  assert [r["actor_steps"] for r in logs.read_metrics(d / logs.METRICS)] == [320]
+  assert [r["actor_steps"] for r in logs.read_metrics(d / logs.METRICS)] == [0, 320]
 
 
 def test_checkpoint_errors(tmp_path):

@@ -14,10 +14,10 @@ from tasks.registry import REGISTRY, UnknownChoiceError, check_backend
 
 NUM_ENVS = 2
 
-# Compiling these on 2 CPU cores takes well over the median task's ~15 s; they still run by
-# default, and `-m "not slow"` leaves them out.
-_SLOW = {"humanoid_stand", "humanoid_walk", "humanoid_run", "cheetah_run", "fish_swim",
-         "swimmer_swimmer6", "walker_run", "walker_stand", "walker_walk"}
+# Tasks whose reset + step program takes 20-45 s to compile on 2 CPU cores (the others take
+# 5-18 s). They still run by default; `-m "not slow"` leaves them out.
+_SLOW = {"humanoid_stand", "humanoid_walk", "humanoid_run", "cheetah_run", "swimmer_swimmer6",
+         "hopper_hop", "hopper_stand", "walker_run", "walker_stand"}
 
 
 def _params(backend):
