@@ -166,7 +166,7 @@ def _resume(run_dir: str, overrides: dict | None = None) -> None:
 
   from algorithms.registry import get_algorithm
   from harness import logs
-  from harness.config import RunConfig
+  from harness.config import RunConfig, lists_to_tuples
   from harness.train import Experiment, train
 
   d = pathlib.Path(run_dir)
@@ -180,8 +180,7 @@ def _resume(run_dir: str, overrides: dict | None = None) -> None:
     raise ValueError(f"{d}: its config names the run '{run.run_name(run.seed)}'; resume it "
                      "under that directory name")
   cls = get_algorithm(config["algo"]).config_cls
-  algo_config = cls(**{k: tuple(v) if isinstance(v, list) else v
-                       for k, v in config["algo_config"].items()})
+  algo_config = cls(**lists_to_tuples(config["algo_config"]))
   for path in train(Experiment(run=run, algo_config=algo_config), resume=True):
     print(path)
 

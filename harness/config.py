@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
+from typing import Any, Literal, Mapping
+
+
+def lists_to_tuples(fields: Mapping[str, Any]) -> dict[str, Any]:
+  """Config fields read from JSON or TOML: lists become the tuples the config classes hold."""
+  return {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
 
 
 @dataclasses.dataclass(frozen=True)

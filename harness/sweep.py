@@ -15,7 +15,7 @@ import tomllib
 from typing import Any, Sequence
 
 from harness import checkpoint, logs
-from harness.config import RunConfig
+from harness.config import RunConfig, lists_to_tuples
 
 _SWEEP_KEYS = {"name", "out", "tasks", "backends", "seeds", "env_steps", "eval_every", "run"}
 _REQUIRED_SWEEP_KEYS = ("name", "tasks", "backends")
@@ -61,11 +61,6 @@ def _check_keys(where: str, table: Any, allowed: set[str]) -> None:
     raise SpecError(f"{where}: unknown key '{unknown[0]}' (allowed: {', '.join(sorted(allowed))})")
 
 
-def _tuples(config: dict[str, Any]) -> dict[str, Any]:
-  """TOML lists become tuples (the config classes' sequence fields are tuples)."""
-  return {k: tuple(v) if isinstance(v, list) else v for k, v in config.items()}
-
-
 def _algo_config(where: str, algo: str, task: str, overrides: dict[str, Any]) -> Any:
   """The variant's config for ``task``: the task's defaults, then the spec's overrides."""
   from algorithms.registry import get_algorithm
@@ -74,7 +69,7 @@ def _algo_config(where: str, algo: str, task: str, overrides: dict[str, Any]) ->
   defaults = entry.defaults(get_task(task))
   fields = {f.name for f in dataclasses.fields(defaults)}
   _check_keys(f"{where}.config", overrides, fields)
-  return dataclasses.replace(defaults, **_tuples(overrides))
+  return dataclasses.replace(defaults, **lists_to_tuples(overrides))
 
 
 def _run_config(sweep: dict, variant: dict, task: str, backend: str, out: str) -> RunConfig:

@@ -166,9 +166,10 @@ class _Loop:
         if stop() or done or self._due(iteration, per_iter):
           jax.block_until_ready(state)
           self.wall_clock_s += time.perf_counter() - tic
-          train_metrics = _mean_metrics(pending)
+          stacked = _stack_metrics(pending)
           pending = []
-          self._check_finite(train_metrics, state, steps)
+          self._check_finite(stacked, state, steps)
+          train_metrics = _nanmean(stacked)
           evaluate_now = done or stop() or _crossed(iteration, per_iter, run.eval_every)
           eval_result = self._evaluate(state, iteration) if evaluate_now else None
           d_iter, d_wall = iteration - last_log[0], self.wall_clock_s - last_log[1]
@@ -188,7 +189,7 @@ class _Loop:
           progress.update(steps, "")
       if iteration < total_iters:  # the wall-clock budget ended the run
         jax.block_until_ready(state)
-        self._write_lines(state, iteration * per_iter, _mean_metrics(pending),
+        self._write_lines(state, iteration * per_iter, _nanmean(_stack_metrics(pending)),
                           self._evaluate(state, iteration), {})
         self._checkpoint(state, iteration)
     finally:
@@ -250,8 +251,9 @@ class _Loop:
       checkpoint.save(d, jax.tree.map(lambda x: x[i], host), iteration=iteration,
                       with_replay=self.exp.run.checkpoint_replay)
 
-  def _check_finite(self, train_metrics, state, steps) -> None:
-    for k, v in train_metrics.items():
+  def _check_finite(self, stacked, state, steps) -> None:
+    """Losses of every iteration since the last line, and the policy, must be finite."""
+    for k, v in stacked.items():
       if k.endswith("loss") and not np.all(np.isfinite(v)):
         raise NonFiniteError(f"non-finite train/{k} at actor step {steps}; the last good "
                              f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
@@ -303,14 +305,22 @@ def _crossed(iteration: int, per_iter: int, every: int) -> bool:
   return every > 0 and (iteration * per_iter) // every > ((iteration - 1) * per_iter) // every
 
 
-def _mean_metrics(pending: list[dict]) -> dict[str, np.ndarray]:
-  """Per-seed mean of each metric over the iterations since the last line (NaNs skipped)."""
+def _stack_metrics(pending: list[dict]) -> dict[str, np.ndarray]:
+  """[iterations, seeds] of each metric since the last line, on the host."""
   if not pending:
     return {}
   host = jax.device_get(pending)
+  return {k: np.stack([np.asarray(m[k], np.float64) for m in host]) for k in host[0]}
+
+
+def _nanmean(stacked: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+  """Per-seed mean over iterations; NaN entries (an iteration where no episode ended) skipped.
+
+  Losses are checked for non-finite values on the stacked form first, so skipping NaNs here
+  hides nothing.
+  """
   with np.errstate(invalid="ignore"), _quiet():
-    return {k: np.nanmean(np.stack([np.asarray(m[k], np.float64) for m in host]), axis=0)
-            for k in host[0]}
+    return {k: np.nanmean(v, axis=0) for k, v in stacked.items()}
 
 
 @contextlib.contextmanager

@@ -143,13 +143,9 @@ class D4PG:
 
   # -- learning ------------------------------------------------------------------------
   def _learn(self, state: D4PGState):
-    def update(state, key):
-      state, metrics = self._learner_step(state, key)
-      return state, metrics
-
     key, sub = jax.random.split(state.key)
     state, metrics = jax.lax.scan(
-        update, state.replace(key=key),
+        self._learner_step, state.replace(key=key),
         jax.random.split(sub, self.config.updates_per_iteration))
     return state, jax.tree.map(jnp.mean, metrics)
 
