@@ -29,6 +29,7 @@ import pytest
 
 import tasks
 from harness import cli
+from helpers import rollout, warp_env
 from mujoco_playground._src import mjx_env
 from tasks.dmc_ports import cheetah as cheetah_port
 from tasks.dmc_ports import manipulator
@@ -297,20 +298,10 @@ def test_manipulator_on_warp(fast_compile):
   and 2 steps with the spec's shapes and finite values, and every initial state is one that
   DM Control's initialize_episode could draw."""
   spec = tasks.get_task("manipulator_bring_ball")
-  try:
-    env = tasks.make_env(spec, "warp")
-  except RuntimeError as e:  # no Warp here: the error must say so in one line
-    assert "warp" in str(e) and "\n" not in str(e)
-    pytest.skip(f"MuJoCo Warp cannot run here: {e}")
+  env = warp_env(spec)
   n = 8
-
-  def run(key):
-    first = env.reset(key, n)
-    actions = jax.random.uniform(key, (2, n, spec.action_size), minval=-1, maxval=1)
-    return first, jax.lax.scan(lambda s, a: (env.step(s, a)[0], None), first, actions)[0]
-
   key = jax.random.PRNGKey(0)
-  first, last = jax.device_get(fast_compile(run, key)(key))
+  first, last, _ = jax.device_get(fast_compile(rollout(env, n, 2, "uniform"), key)(key))
   assert first.obs.shape == last.obs.shape == (n, spec.observation_size)
   assert np.isfinite(last.obs).all() and last.episode_step.tolist() == [2] * n
   model = manipulator.BringBall(config_overrides={"impl": "jax"}).mj_model

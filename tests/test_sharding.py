@@ -12,7 +12,6 @@ episodes. Its return is 5 for the untrained policy (a ~ 0) and 10 at a = 0.5.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import pathlib
 import pickle
@@ -21,14 +20,12 @@ import subprocess
 import sys
 
 import flax.serialization
-import flax.struct
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.stats
 
-import tasks
 from algorithms.common.sharding import AXIS
 from algorithms.d4pg import replay
 from algorithms.d4pg.variants import build as build_d4pg
@@ -36,6 +33,7 @@ from algorithms.ppo.ppo import Batch as PPOBatch, PPOConfig, build as build_ppo
 from harness import checkpoint, cli, devices, logs
 from harness import train as train_lib
 from harness.config import RunConfig
+from helpers import ToyState, make_toy_env
 from tasks.env import BatchedEnv
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -58,28 +56,19 @@ TOY_PPO = PPOConfig(num_envs=8, unroll_length=5, batch_size=4, num_minibatches=4
                     value_layer_sizes=(16, 16))
 
 
-@flax.struct.dataclass
-class _Toy:
-  obs: jax.Array
-  reward: jax.Array
-  done: jax.Array
-  t: jax.Array
-
-
 def toy_env() -> BatchedEnv:
   def reset(key):
     del key  # every episode starts alike, whichever key a device resets with
-    return _Toy(obs=jnp.array([1.0, 0.0, 1.0]), reward=jnp.float32(0), done=jnp.float32(0),
-                t=jnp.float32(0))
+    return ToyState(obs=jnp.array([1.0, 0.0, 1.0]), reward=jnp.float32(0),
+                    done=jnp.float32(0), t=jnp.float32(0))
 
   def step(s, action):
     t = s.t + 1
     obs = jnp.stack([jnp.cos(t), jnp.sin(t), jnp.ones(())])
-    return _Toy(obs=obs, reward=1.0 - 2.0 * jnp.square(action[0] - 0.5), done=jnp.float32(0),
-                t=t)
+    return ToyState(obs=obs, reward=1.0 - 2.0 * jnp.square(action[0] - 0.5),
+                    done=jnp.float32(0), t=t)
 
-  spec = dataclasses.replace(tasks.get_task(TASK), episode_length=EPISODE)
-  return BatchedEnv(spec=spec, backend="mjx", _reset_one=reset, _step_one=step)
+  return make_toy_env(TASK, EPISODE, reset, step)
 
 
 def toy_d4pg():
@@ -160,7 +149,7 @@ def _four_device_worker(out: pathlib.Path) -> None:
       lambda s, b, w: sharded._update(s, b, w, jax.random.PRNGKey(0)), mesh=layout.mesh,
       in_specs=(specs, P(AXIS), P(AXIS)), out_specs=(specs, P(AXIS), P()), check_vma=False))
   new_state, priority, metrics = jax.device_get(update(st, batch, weights))
-  # Pickled without the toy env's state, whose class lives in this script's __main__.
+  # Only the parts of the state that the test compares.
   results["update"] = ((new_state.params, new_state.actor_opt, new_state.critic_opt),
                        priority, metrics)
 

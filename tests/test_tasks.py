@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import flax.struct
 import jax
 import jax.numpy as jnp
@@ -12,6 +10,7 @@ import pytest
 
 import tasks
 from harness import cli
+from helpers import ToyState, make_toy_env, rollout, warp_env
 from tasks.env import SEED_AXIS, BatchedEnv, state_size
 from tasks.registry import REGISTRY, UnknownChoiceError, check_backend
 from tasks.spec import TaskSpec
@@ -28,28 +27,6 @@ _SLOW = {"humanoid_stand", "humanoid_walk", "humanoid_run", "cheetah_run", "swim
 def _params(backend):
   return [pytest.param(t, id=t.name, marks=[pytest.mark.slow] if t.name in _SLOW else [])
           for t in tasks.available_tasks(backend)]
-
-
-def _rollout(env, num_steps, actions="zeros"):
-  """reset + ``num_steps`` steps in one scan: (first state, last state, per-step outputs)."""
-  a = env.spec.action_size
-
-  def run(key):
-    first = env.reset(key, NUM_ENVS)
-    if actions == "zeros":
-      acts = jnp.zeros((num_steps, NUM_ENVS, a))
-    else:
-      acts = jax.random.uniform(jax.random.fold_in(key, 1), (num_steps, NUM_ENVS, a),
-                                minval=-1.0, maxval=1.0)
-
-    def body(state, action):
-      state, result = env.step(state, action)
-      return state, (result, state.obs, state.episode_step, state.episode_return)
-
-    last, per_step = jax.lax.scan(body, first, acts)
-    return first, last, per_step
-
-  return run
 
 
 def _physics_state_size(env, physics) -> int:
@@ -81,7 +58,8 @@ def test_mjx_reset_and_step(spec, fast_compile):
   finite observations and rewards inside the spec's reward range, and no episode end yet."""
   env = tasks.make_env(spec, "mjx")
   key = jax.random.PRNGKey(0)
-  first, last, per_step = jax.device_get(fast_compile(_rollout(env, 3, "uniform"), key)(key))
+  run = rollout(env, NUM_ENVS, 3, "uniform")
+  first, last, per_step = jax.device_get(fast_compile(run, key)(key))
   _check_step_outputs(spec, first, last, per_step, 3)
   result, _, episode_step, _ = per_step
   np.testing.assert_array_equal(episode_step[-1], [3] * NUM_ENVS)
@@ -98,13 +76,10 @@ def test_warp_smoke(fast_compile):
   """MuJoCo Warp runs cartpole_swingup on CPU: reset and 2 steps with the spec's shapes,
   finite values (Warp's contact buffers, shared by all worlds, survive the auto-reset)."""
   spec = tasks.get_task("cartpole_swingup")
-  try:
-    env = tasks.make_env(spec, "warp")
-  except RuntimeError as e:  # no Warp here: the error must say so in one line
-    assert "warp" in str(e) and "\n" not in str(e)
-    pytest.skip(f"MuJoCo Warp cannot run here: {e}")
+  env = warp_env(spec)
   key = jax.random.PRNGKey(0)
-  first, last, per_step = jax.device_get(fast_compile(_rollout(env, 2, "uniform"), key)(key))
+  run = rollout(env, NUM_ENVS, 2, "uniform")
+  first, last, per_step = jax.device_get(fast_compile(run, key)(key))
   _check_step_outputs(spec, first, last, per_step, 2)
   np.testing.assert_array_equal(per_step[2][-1], [2] * NUM_ENVS)
   assert spec.state_size == state_size(spec, "warp")
@@ -116,7 +91,7 @@ def hopper_rollout(fast_compile):
   spec = tasks.get_task("hopper")
   env = tasks.make_env(spec, "brax")
   key = jax.random.PRNGKey(0)
-  return env, jax.device_get(fast_compile(_rollout(env, 300), key)(key))
+  return env, jax.device_get(fast_compile(rollout(env, NUM_ENVS, 300), key)(key))
 
 
 @pytest.mark.xdist_group("hopper_rollout")  # one worker builds the module fixture
@@ -158,7 +133,7 @@ def test_dm_control_truncates_at_episode_length(fast_compile):
   env = tasks.make_env(spec, "mjx")
   key = jax.random.PRNGKey(1)
   first, last, (result, obs, episode_step, episode_return) = jax.device_get(
-      fast_compile(_rollout(env, 1000, "uniform"), key)(key))
+      fast_compile(rollout(env, NUM_ENVS, 1000, "uniform"), key)(key))
   assert not result.termination.any()
   np.testing.assert_array_equal(result.truncation[:-1], 0)
   np.testing.assert_array_equal(result.truncation[-1], 1)
@@ -266,11 +241,7 @@ def test_tasks_command_lists_every_task(capsys):
 
 
 @flax.struct.dataclass
-class _Toy:
-  obs: jax.Array
-  reward: jax.Array
-  done: jax.Array
-  t: jax.Array
+class _Toy(ToyState):
   horizon: jax.Array
 
 
@@ -287,8 +258,7 @@ def _toy_env() -> BatchedEnv:
     return s.replace(obs=jnp.stack([t, s.horizon]).astype(jnp.float32), reward=jnp.float32(1),
                      done=(t >= s.horizon).astype(jnp.float32), t=t)
 
-  spec = dataclasses.replace(tasks.get_task("pendulum_swingup"), episode_length=1000)
-  return BatchedEnv(spec=spec, backend="mjx", _reset_one=reset, _step_one=step)
+  return make_toy_env("pendulum_swingup", 1000, reset, step)
 
 
 def test_seeds_vmapped_keep_the_reset_a_cond_and_their_own_streams():

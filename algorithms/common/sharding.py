@@ -19,7 +19,7 @@ else (parameters, optimiser states, counters, the RNG key). An algorithm built w
 slice, no key folding), so an algorithm with ``num_devices = 1`` is exactly the
 single-device program it was before sharding existed.
 
-A shardable algorithm has a ``num_devices`` field (its per-device program), a
+A shardable algorithm (``Sharded``) has a ``num_devices`` field (its per-device program), a
 ``state_specs(state)`` method (a ``PartitionSpec`` per leaf of an unbatched state: which axis,
 if any, is split over ``AXIS``) and a ``shard_sizes`` property (the config sizes D must
 divide). ``init`` stays the global program: the harness runs it once, laid out by the specs.
@@ -109,6 +109,16 @@ class Shards:
     key, next_key = jax.random.split(env_state.key)
     env_state, out = unroll(env_state.replace(key=jax.random.fold_in(key, self.index())))
     return env_state.replace(key=next_key), out
+
+
+class Sharded:
+  """Mixin for a shardable algorithm (a dataclass with a ``num_devices`` field): its ``Shards``,
+  built in one place so that every algorithm splits its work over the devices alike."""
+  num_devices: int
+
+  @property
+  def shards(self) -> Shards:
+    return Shards(self.num_devices)
 
 
 def env_specs(env_state: Any, num_envs: int) -> Any:

@@ -55,7 +55,7 @@ class D4PGState:
 
 
 @dataclasses.dataclass(frozen=True)
-class D4PG:
+class D4PG(sharding.Sharded):
   """The agent; ``name`` is the variant it was built as (d4pg, d3pg, ddpg, ...)."""
   env: BatchedEnv
   config: D4PGConfig
@@ -84,10 +84,6 @@ class D4PG:
   @property
   def steps_per_iteration(self) -> int:
     return self.config.num_envs * self.config.unroll_length
-
-  @property
-  def shards(self) -> sharding.Shards:
-    return sharding.Shards(self.num_devices)
 
   @property
   def shard_sizes(self) -> dict[str, int]:

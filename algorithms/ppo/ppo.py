@@ -204,7 +204,7 @@ class Batch:
 
 
 @dataclasses.dataclass(frozen=True)
-class PPO:
+class PPO(sharding.Sharded):
   env: BatchedEnv
   config: PPOConfig
   name: str = "ppo"
@@ -214,10 +214,6 @@ class PPO:
   @property
   def steps_per_iteration(self) -> int:
     return self.config.num_envs * self.config.rollout_length
-
-  @property
-  def shards(self) -> sharding.Shards:
-    return sharding.Shards(self.num_devices)
 
   @property
   def shard_sizes(self) -> dict[str, int]:

@@ -49,6 +49,7 @@ from mujoco_playground._src import mjx_env
 from mujoco_playground._src import reward
 from mujoco_playground._src.dm_control_suite import common
 
+from tasks import mjx_base
 from tasks.dmc_ports.impls import config_overrides
 
 _XML_PATH = mjx_env.ROOT_PATH / "dm_control_suite" / "xmls" / "manipulator.xml"
@@ -104,7 +105,7 @@ def make_xml() -> str:
   return etree.tostring(mjcf, pretty_print=True).decode()
 
 
-class BringBall(mjx_env.MjxEnv):
+class BringBall(mjx_base.ModelEnv):
   """Manipulator bring_ball: bring the ball to the target (see the module docstring)."""
 
   def __init__(
@@ -268,22 +269,6 @@ class BringBall(mjx_env.MjxEnv):
     distance = jp.linalg.norm(data.site_xpos[self._ball_site]
                               - data.site_xpos[self._target_site])
     return reward.tolerance(distance, bounds=(0.0, _CLOSE), margin=2 * _CLOSE)
-
-  @property
-  def xml_path(self) -> str:
-    return self._xml_path
-
-  @property
-  def action_size(self) -> int:
-    return self.mjx_model.nu
-
-  @property
-  def mj_model(self) -> mujoco.MjModel:
-    return self._mj_model
-
-  @property
-  def mjx_model(self) -> mjx.Model:
-    return self._mjx_model
 
 
 def bring_ball(impl: str) -> BringBall:

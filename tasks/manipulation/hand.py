@@ -41,6 +41,7 @@ from mujoco_playground._src import mjx_env
 from mujoco_playground._src.manipulation.leap_hand import base as leap_base
 from mujoco_playground._src.manipulation.leap_hand import leap_hand_constants as consts
 
+from tasks import mjx_base
 from tasks.manipulation import leap
 from tasks.manipulation import rewards
 
@@ -115,7 +116,7 @@ def _hand_without_self_collision(spec: mujoco.MjSpec) -> None:
       geom.contype, geom.conaffinity = _HAND, 0
 
 
-class HandTask(mjx_env.MjxEnv):
+class HandTask(mjx_base.ModelEnv):
   """Shared machinery: model, actuation by target increments, observations, table contact."""
 
   NJMAX = 160
@@ -206,18 +207,6 @@ class HandTask(mjx_env.MjxEnv):
   @property
   def xml_path(self) -> str:
     return leap.HAND_XML.as_posix()
-
-  @property
-  def action_size(self) -> int:
-    return self._mjx_model.nu
-
-  @property
-  def mj_model(self) -> mujoco.MjModel:
-    return self._mj_model
-
-  @property
-  def mjx_model(self) -> mjx.Model:
-    return self._mjx_model
 
 
 # ---------------------------------------------------------------- hand catch

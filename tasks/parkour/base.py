@@ -30,6 +30,7 @@ import mujoco
 from mujoco import mjx
 
 from mujoco_playground._src import mjx_env
+from tasks import mjx_base
 from tasks.parkour import course as course_lib
 
 IMPLS = ("jax", "warp")
@@ -43,7 +44,7 @@ def base_config(**body) -> config_dict.ConfigDict:
       "speed_scale": 10.0, "ctrl_cost": 0.1, "fall_height": 0.7, "reach": 2.0, **body})
 
 
-class ParkourEnv(mjx_env.MjxEnv):
+class ParkourEnv(mjx_base.ModelEnv):
   """A body on a procedurally generated course; see the module docstring."""
 
   LIMITS: course_lib.Limits
@@ -167,7 +168,7 @@ class ParkourEnv(mjx_env.MjxEnv):
   def _obs(self, data: mjx.Data, course: course_lib.Course) -> jax.Array:
     return jnp.concatenate([self.proprioception(data), self.terrain(data, course)])
 
-  # -- MjxEnv ---------------------------------------------------------------------------
+  # -- the course -----------------------------------------------------------------------
   @property
   def course_config(self) -> course_lib.CourseConfig:
     return self._course
@@ -175,19 +176,3 @@ class ParkourEnv(mjx_env.MjxEnv):
   @property
   def course_pools(self) -> list[course_lib.Pool]:
     return self._pools
-
-  @property
-  def xml_path(self) -> str:
-    return self._xml_path
-
-  @property
-  def action_size(self) -> int:
-    return self._mjx_model.nu
-
-  @property
-  def mj_model(self) -> mujoco.MjModel:
-    return self._mj_model
-
-  @property
-  def mjx_model(self) -> mjx.Model:
-    return self._mjx_model
