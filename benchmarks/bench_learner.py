@@ -2,7 +2,10 @@
 
 1. Learner updates/s at each batch size with prioritized replay on and off, on a full
    replay table (R = 1e6, 51 atoms, default networks): U updates in one jitted scan.
-2. The full training iteration at K parallel envs, split into simulation + acting
+2. One learner step split into its parts at each batch size (``--breakdown``): prioritized
+   sampling, the N-step gather, the network update, the whole step; and the binary search
+   of the sampler rolled (a device loop) against unrolled.
+3. The full training iteration at K parallel envs, split into simulation + acting
    (``_act``), learning (``_learn``) and everything else (full - act - learn: replay
    insertion, priority writes, counters, host syncs).
 
@@ -56,6 +59,70 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
           "samples_per_s": round(updates * batch / run_s)}
 
 
+def breakdown(task, backend, batch, updates, replay_size) -> dict:
+  """Milliseconds per learner step spent in each part; each part is U calls in one scan."""
+  spec = get_task(task)
+  cfg = dataclasses.replace(defaults("d4pg", spec), batch_size=batch, replay_size=replay_size,
+                            num_envs=1024)
+  algo = build(make_env(spec, backend), cfg)
+  state = _filled(algo, jax.random.PRNGKey(0))
+  r, keys = state.replay, jax.random.split(jax.random.PRNGKey(1), updates)
+  alpha, beta = cfg.priority_exponent, cfg.importance_exponent
+  idx0, w0 = replay_lib.sample_indices(r, keys[0], batch, cfg.n_step, alpha, beta)
+  batch0 = replay_lib.gather(r, idx0, cfg.n_step, cfg.discount)
+
+  def over_keys(draw):
+    """U draws in a scan, each followed by a priority write as in the learner, so that
+    nothing that reads the priorities can be hoisted out of the loop."""
+    def run(replay, keys):
+      def body(replay, key):
+        idx = draw(replay, key)
+        return replay_lib.update_priorities(replay, idx, jnp.ones(idx.shape)), None
+      return jax.lax.scan(body, replay, keys)[0]
+    return run
+
+  def search(method):
+    def draw(replay, key):
+      cdf = jnp.cumsum(replay.priority.reshape(-1))
+      return jnp.searchsorted(cdf, jax.random.uniform(key, (batch,)) * cdf[-1], method=method)
+    return draw
+
+  parts = {
+      "sample": lambda rp, k: replay_lib.sample_indices(rp, k, batch, cfg.n_step, alpha, beta)[0],
+      "sample_uniform": lambda rp, k: replay_lib.sample_indices(
+          rp, k, batch, cfg.n_step, 0.0, 0.0)[0],
+      "search_rolled": search("scan"),
+      "search_unrolled": search("scan_unrolled"),
+      "priority_write_only": lambda rp, k: jax.random.randint(k, (batch,), 0, replay_size),
+  }
+  row = {"part": "breakdown", "task": task, "batch": batch, "replay_size": replay_size,
+         "updates": updates}
+  for name, part in parts.items():
+    _, run_s, _ = timed(over_keys(part), r, keys)
+    row[f"{name}_ms"] = round(1e3 * run_s / updates, 4)
+
+  def gather(carry, key):
+    b = replay_lib.gather(r, jax.random.randint(key, (batch,), 0, replay_size), cfg.n_step,
+                          cfg.discount)
+    return carry + b.reward_t.sum() + b.obs_t.sum(), None
+
+  _, run_s, _ = timed(lambda ks: jax.lax.scan(gather, 0.0, ks)[0], keys)
+  row["gather_ms"] = round(1e3 * run_s / updates, 4)
+
+  def update(state, key):
+    return algo._update(state, batch0, w0, key)[0], None
+
+  def step(state, key):
+    return algo._learner_step(state, key)[0], None
+
+  for name, fn in (("update", update), ("step", step)):
+    _, run_s, _ = timed(lambda s, ks: jax.lax.scan(fn, s, ks)[0], state, keys)
+    row[f"{name}_ms"] = round(1e3 * run_s / updates, 4)
+  hlo = jax.jit(algo._learner_step).lower(state, keys[0]).compile().as_text()
+  row["step_kernels"] = sum(hlo.count(op) for op in (" fusion(", " custom-call(", " while("))
+  return row
+
+
 def loop_split(task, backend, num_envs, replay_size, iterations) -> dict:
   spec = get_task(task)
   cfg = dataclasses.replace(defaults("d4pg", spec), num_envs=num_envs, replay_size=replay_size)
@@ -92,20 +159,30 @@ def main(argv=None) -> int:
   p.add_argument("--updates", type=int, default=500)
   p.add_argument("--iterations", type=int, default=10)
   p.add_argument("--skip-loop", action="store_true")
+  p.add_argument("--breakdown", action="store_true",
+                 help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
   a = p.parse_args(argv)
   rows = []
+  command = "python -m benchmarks.bench_learner " + " ".join(argv or sys.argv[1:])
+  save = lambda echo=True: write(a.out, "bench-learner", rows, command, echo)
   for batch in a.batch_sizes:
     for prioritized in (True, False):
       rows.append(learner_rate(a.task, a.backend, batch, prioritized, a.updates,
                                a.replay_size, 1024))
       print(rows[-1], file=sys.stderr, flush=True)
+      save(echo=False)
+  if a.breakdown:
+    for batch in a.batch_sizes:
+      rows.append(breakdown(a.task, a.backend, batch, a.updates, a.replay_size))
+      print(rows[-1], file=sys.stderr, flush=True)
+      save(echo=False)
   if not a.skip_loop:
     for k in a.num_envs:
       rows.append(loop_split(a.task, a.backend, k, a.replay_size, a.iterations))
       print(rows[-1], file=sys.stderr, flush=True)
-  write(a.out, "bench-learner", rows,
-        "python -m benchmarks.bench_learner " + " ".join(argv or sys.argv[1:]))
+      save(echo=False)
+  save()
   return 0
 
 

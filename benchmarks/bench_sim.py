@@ -47,6 +47,8 @@ def main(argv=None) -> int:
   p.add_argument("--out", default=None, help="JSON file for the results")
   a = p.parse_args(argv)
   rows = []
+  command = "python -m benchmarks.bench_sim " + " ".join(argv or sys.argv[1:])
+  save = lambda echo=True: write(a.out, "bench-sim", rows, command, echo)
   for task in a.tasks:
     for backend in a.backends:
       for batch in a.batch_sizes:
@@ -56,7 +58,8 @@ def main(argv=None) -> int:
           row = {"task": task, "backend": backend, "batch": batch, "error": str(e)[:300]}
         print(row, file=sys.stderr, flush=True)
         rows.append(row)
-  write(a.out, "bench-sim", rows, "python -m benchmarks.bench_sim " + " ".join(argv or sys.argv[1:]))
+        save(echo=False)
+  save()
   return 0
 
 

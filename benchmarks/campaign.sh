@@ -1,39 +1,58 @@
 #!/usr/bin/env bash
 # One slot of the GPU campaign (issue 7), sized for a 10-minute device call:
 #   bash benchmarks/campaign.sh PART OUT
-# Each command has its own time limit, so a slow one costs only its own results; runs go to
-# /tmp/runs and only their logs (config, meta, metrics) are copied to OUT/runs.
+# Each command has its own time limit, so a slow one costs only its own results. Logs and
+# results are written to /tmp/campaign; after every command they are packed, with the runs'
+# logs (config, meta, metrics; no checkpoints), into OUT/results.tgz: one file comes back
+# whatever the call's limit cuts off.
 set -u
 part=$1
-out=$2
-mkdir -p "$out/runs"
+OUT_DIR=$2
+out=/tmp/campaign
+mkdir -p "$out/runs" "$OUT_DIR"
 runs=/tmp/runs
+pack() {
+  (cd $runs 2>/dev/null && find . -name '*.json' -o -name '*.jsonl' | tar cf - -T - | tar xf - -C "$out/runs")
+  tar czf "$OUT_DIR/results.tgz" -C "$out" .
+}
 export PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.txt" 2>&1
 date -u +%FT%TZ > "$out/date.txt"
 
-# Same wall-clock budget for every run of a comparison; 3 seeds in one program.
-train() {  # train ALGO TASK MINUTES LIMIT_S
-  timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend mjx --seeds 3 \
-    --minutes "$3" --env-steps 2000000000 --eval-every 200000 --out $runs --benchmark suite \
-    --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain \
-    > "$out/$1_$2.log" 2>&1
+# Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
+# per-seed speed).
+train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
+  local name=${5:-$1}
+  timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend mjx \
+    --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every 200000 \
+    --out $runs --benchmark suite --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain --name "$name" \
+    "${@:6}" > "$out/${name}_$2.log" 2>&1
+  pack
 }
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend mjx \
     --minutes "$3" --out $runs --benchmark suite > "$out/brax_$1_$2.log" 2>&1
+  pack
 }
 sim() {  # sim BACKEND LIMIT_S TASKS...
   local backend=$1 limit=$2; shift 2
   timeout "$limit" python -m benchmarks.bench_sim --tasks "$@" --backends "$backend" \
     --batch-sizes 1024 4096 8192 --steps 100 --out "$out/sim_$backend.json" \
     2> "$out/sim_$backend.log"
+  pack
+}
+learner() {  # learner LIMIT_S: the learner's parts and rates, the loop split at K = 1024, 4096
+  timeout "$1" python -m benchmarks.bench_learner --batch-sizes 256 1024 4096 --breakdown \
+    --num-envs 1024 4096 --updates 200 --iterations 3 --out "$out/learner.json" \
+    2> "$out/learner.log"
+  pack
 }
 
 case $part in
   1) train d4pg cartpole_swingup 1.5 200
      train ppo cartpole_swingup 1.5 190
      anchor ppo cartpole_swingup 1.5 190 ;;
+  # Parts 1 to 3 are session 2's; their learner command is the one of its results.
   2) anchor sac cartpole_swingup 1.5 190
      sim mjx 120 cartpole_swingup walker_walk cheetah_run
      sim warp 150 cartpole_swingup walker_walk cheetah_run
@@ -49,7 +68,29 @@ case $part in
   3) train d4pg walker_walk 1.5 200
      train ppo walker_walk 1.5 190
      anchor ppo walker_walk 1.5 190 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b or 3)"; exit 2 ;;
+  s3a) learner 200  # session 3, first call (no warp yet)
+      # Is the learner launch-bound? The same at batch 256 with while loops in CUDA graphs.
+      XLA_FLAGS=--xla_gpu_enable_command_buffer=+WHILE,+CONDITIONAL timeout 70 \
+        python -m benchmarks.bench_learner --batch-sizes 256 --skip-loop --updates 200 \
+        --out "$out/learner_cmdbuf.json" 2> "$out/learner_cmdbuf.log"
+      anchor sac cartpole_swingup 1.5 190
+      sim mjx 100 cartpole_swingup walker_walk cheetah_run humanoid_run ;;
+  s3b) sim warp 200 cartpole_swingup walker_walk cheetah_run humanoid_run  # warp has arrived
+      # D4PG with fewer, larger batches at the paper's replay ratio (32); D4PG_ARGS overrides.
+      train d4pg cartpole_swingup 1.5 190 d4pg_b1024 --batch-size 1024 ${D4PG_ARGS:-}
+      train d4pg cartpole_swingup 1.5 190 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
+        --critic-lr 3e-4 ${D4PG_ARGS:-} ;;
+  s3) timeout 150 python -m benchmarks.bench_learner --batch-sizes 256 4096 --breakdown \
+        --num-envs 4096 --updates 200 --iterations 3 --out "$out/learner.json" \
+        2> "$out/learner.log"  # session 3's one slot: s3a and s3b cut to fit
+      pack
+      train d4pg cartpole_swingup 1.5 170 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
+        --critic-lr 3e-4
+      anchor sac cartpole_swingup 1.5 180 ;;
+  s3c) anchor ppo walker_walk 1.5 190  # a harder task (issue 4); one seed each, per-step speed
+      SEEDS=1 train ppo walker_walk 1.5 180 ppo_1seed
+      train d4pg walker_walk 1.5 200 d4pg_b1024 --batch-size 1024 ${D4PG_ARGS:-} ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s3a, s3b or s3c)"; exit 2 ;;
 esac
-(cd $runs 2>/dev/null && find . -name '*.json' -o -name '*.jsonl' | tar cf - -T - | tar xf - -C "$out/runs")
+pack
 ls -R "$out" | head -40

@@ -33,11 +33,16 @@ def header(command: str) -> dict[str, Any]:
           "git_commit": git_commit(), "versions": versions(), **device_info()}
 
 
-def write(path: str | None, name: str, rows: list[dict], command: str) -> None:
-  """Writes ``rows`` with provenance as JSON (and prints them) so a number can be re-run."""
+def write(path: str | None, name: str, rows: list[dict], command: str,
+          echo: bool = True) -> None:
+  """Writes ``rows`` with provenance as JSON (and prints them) so a number can be re-run.
+
+  Benchmarks call it after every row with ``echo=False``, so a run cut short by its time
+  limit keeps the rows it measured."""
   record = {**header(command), "rows": rows}
   text = json.dumps(record, indent=2)
-  print(text)
+  if echo:
+    print(text)
   if path:
     p = pathlib.Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

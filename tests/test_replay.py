@@ -185,7 +185,7 @@ _DRAWS = 200_000
 
 @pytest.fixture(scope="module")
 def draw():
-  return jax.jit(replay.sample_indices, static_argnums=(2, 3))
+  return jax.jit(replay.sample_indices, static_argnums=(2, 3, 4))  # alpha = 0 is its own path
 
 
 def _prioritized_table(priorities):
@@ -214,6 +214,47 @@ def test_sampling_frequencies_match_p_to_the_alpha(draw, alpha):
     np.testing.assert_allclose(want, 1 / 8)
   _, p_value = scipy.stats.chisquare(counts[:8], _DRAWS * want)
   assert p_value > 1e-3, (counts[:8], _DRAWS * want)
+
+
+def test_uniform_sampling_after_wrap_around_covers_exactly_the_sampleable_items(draw):
+  """alpha = 0 draws from the rows it computes, not the mask: they must be the same set."""
+  n_step = 3
+  table = replay.init(5 * 2, 2, 1, 1)  # T = 5, K = 2
+  for _ in range(7):  # full and wrapped: insert_row = 2, the two newest rows are rows 0, 1
+    table = replay.insert(table, **_rows(1, 2))
+  mask = np.asarray(replay.sampleable(table, n_step)).reshape(-1)
+  assert mask.sum() == 6
+  idx, w = draw(table, jax.random.PRNGKey(4), 60_000, n_step, 0.0, 1.0)
+  counts = np.bincount(np.asarray(idx), minlength=10)
+  assert counts[~mask].sum() == 0
+  _, p_value = scipy.stats.chisquare(counts[mask])
+  assert p_value > 1e-3, counts
+  np.testing.assert_array_equal(w, 1.0)
+
+
+def test_inverse_cdf_by_hand_never_returns_a_zero_weight_item():
+  """cdf = 0.5, 0.5, 2.5, 2.5, 2.5: u * 2.5 picks the first cumulative value above it. u at
+  (or, by float32 rounding of u * total, past) the end takes the last positive weight, 2, not
+  the zero-weight 4: an unsampleable item there would get a zero probability, an infinite
+  importance weight and NaN losses."""
+  w = _f32([0.5, 0.0, 2.0, 0.0, 0.0])
+  u = _f32([0.0, 0.19, 0.2, 0.5, 0.999, 1.0, 1.5])
+  np.testing.assert_array_equal(replay._inverse_cdf(w, u), [0, 0, 2, 2, 2, 2, 2])
+  rows = jnp.stack([w, _f32([0.0, 1.0, 0.0, 1.0, 0.0])])  # per-row weights, as in a block
+  np.testing.assert_array_equal(replay._inverse_cdf(rows, _f32([1.0, 0.0])), [2, 1])
+
+
+def test_two_level_draw_matches_p_over_blocks_of_unequal_mass(draw):
+  """R = 50 items in blocks of 8 (the last one padded): frequencies are p / sum p."""
+  p = np.zeros(50, np.float32)
+  p[[0, 7, 8, 30, 49]] = [1.0, 3.0, 0.5, 2.0, 4.5]
+  idx, total = jax.jit(replay._two_level_draw, static_argnums=2)(
+      jnp.asarray(p), jax.random.PRNGKey(5), _DRAWS)
+  assert float(total) == pytest.approx(11.0)
+  counts = np.bincount(np.asarray(idx), minlength=50)
+  assert counts[p == 0].sum() == 0
+  _, p_value = scipy.stats.chisquare(counts[p > 0], _DRAWS * p[p > 0] / p.sum())
+  assert p_value > 1e-3, counts[p > 0]
 
 
 def test_importance_weights_by_hand(draw):

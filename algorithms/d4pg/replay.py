@@ -19,6 +19,8 @@ their items live, and only two scalars cross devices, the max priority and the m
 
 from __future__ import annotations
 
+import math
+
 import chex
 import flax.struct
 import jax
@@ -111,8 +113,13 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
                    axis_name: str | None = None) -> tuple[jax.Array, jax.Array]:
   """Draws flat item indices with P(i) = p_i^alpha / sum p^alpha; returns (indices, weights).
 
-  Inverse-CDF sampling over a cumulative sum: O(R) per draw of the whole batch, which on an
-  accelerator costs less than a sum tree's log R dependent gathers at R = 1e6.
+  Inverse-CDF sampling in two levels (``_two_level_draw``): a block of about sqrt(R) items
+  with probability proportional to its mass, then an item inside it. That is O(R) per draw of
+  the whole batch, with no loop: on an accelerator it costs less than a sum tree's log R
+  dependent gathers at R = 1e6. One float32 cumulative sum over all R items would round
+  each item's share to a step of ~6e-8 of the total, so the rate of an item below that step
+  would be off by up to half a step; two levels keep every sum to ~sqrt(R) terms. alpha = 0 (uniform replay) skips all of it:
+  every weight is 1 and the sampleable items are a contiguous run of rows (``_sample_uniform``).
 
   With ``axis_name`` the table is shard d of D equal shards and ``batch_size`` is this
   shard's B / D: sampling is stratified. Item i of shard d is drawn with P_d(i) = p_i^alpha /
@@ -125,18 +132,60 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
   arbitrary K / D of K identical ones, so those masses are equal in expectation, and the IS
   weights keep the estimate unbiased either way (``algorithms/d4pg/README.md``).
   """
+  if alpha == 0:
+    return _sample_uniform(replay, key, batch_size, n_step)
   mask = sampleable(replay, n_step).reshape(-1)
   p = jnp.where(mask, replay.priority.reshape(-1) ** alpha, 0.0)
-  cdf = jnp.cumsum(p)
-  total = cdf[-1]
-  u = jax.random.uniform(key, (batch_size,)) * total
-  idx = jnp.clip(jnp.searchsorted(cdf, u, side="right"), 0, p.shape[0] - 1)
+  idx, total = _two_level_draw(p, key, batch_size)
   prob = p[idx] / total
-  w = (mask.sum() * prob) ** (-beta)
+  w = (num_sampleable(replay, n_step) * prob) ** (-beta)
   w_max = jnp.max(w)
   if axis_name is not None:
     w_max = jax.lax.pmax(w_max, axis_name)
   return idx, w / w_max
+
+
+def _two_level_draw(p: jax.Array, key: jax.Array, batch_size: int) -> tuple[jax.Array, jax.Array]:
+  """B indices i with probability p_i / sum p, and sum p, for p >= 0 with some p_i > 0.
+
+  p is cut into blocks of L ~ sqrt(R) items (zero-padded). A block b is drawn with
+  probability S_b / sum S (S_b its sum), then an item of b with probability p_i / S_b from an
+  independent uniform: the product is p_i / sum p. Each cumulative sum spans at most
+  ~sqrt(R) terms, so float32 rounding stays negligible.
+  """
+  n = p.shape[0]
+  size = 1 << max(0, math.ceil(math.log2(math.sqrt(n))))
+  blocks = -(-n // size)
+  p_blocks = jnp.pad(p, (0, blocks * size - n)).reshape(blocks, size)
+  block_sums = p_blocks.sum(1)
+  k_block, k_item = jax.random.split(key)
+  block = _inverse_cdf(block_sums, jax.random.uniform(k_block, (batch_size,)))
+  item = _inverse_cdf(p_blocks[block], jax.random.uniform(k_item, (batch_size,)))
+  return block * size + item, block_sums.sum()
+
+
+def _inverse_cdf(weights: jax.Array, u: jax.Array) -> jax.Array:
+  """For [L] or [B, L] weights >= 0 and u in [0, 1) of shape [B]: per draw, the first index
+  whose cumulative weight exceeds u times the total. Where rounding puts u times the total at
+  or past the last cumulative value, the last positive weight is taken, never a zero-weight
+  index beyond it."""
+  cdf = jnp.cumsum(weights, axis=-1)
+  target = u[:, None] * cdf[..., -1:]
+  idx = jnp.sum(cdf <= target, axis=-1)
+  last = weights.shape[-1] - 1 - jnp.argmax(weights[..., ::-1] > 0, axis=-1)
+  return jnp.minimum(idx, last)
+
+
+def _sample_uniform(replay: Replay, key: jax.Array, batch_size: int,
+                    n_step: int) -> tuple[jax.Array, jax.Array]:
+  """Uniform over the sampleable items in O(B): the rows ``oldest + j`` (mod T) for
+  j < num_rows - (N - 1), every actor's column; the same set ``sampleable`` masks."""
+  k_row, k_col = jax.random.split(key)
+  rows = jnp.maximum(replay.num_rows - (n_step - 1), 1)
+  oldest = (replay.insert_row - replay.num_rows) % replay.capacity_rows
+  t = (oldest + jax.random.randint(k_row, (batch_size,), 0, rows)) % replay.capacity_rows
+  k = jax.random.randint(k_col, (batch_size,), 0, replay.num_actors)
+  return t * replay.num_actors + k, jnp.ones((batch_size,), jnp.float32)
 
 
 def gather(replay: Replay, idx: jax.Array, n_step: int, discount: float) -> Batch:
