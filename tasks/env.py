@@ -7,6 +7,11 @@ handled here, not by the backend, so every backend reports the same two signals:
 * ``termination``: the MDP reached a terminal state (a Brax walker fell); do not bootstrap.
 * ``truncation``: the episode hit ``spec.episode_length``; bootstrap from ``final_obs``.
 
+A step whose physics went non-finite (a simulator blow-up) is a termination with its
+observation zeroed and its reward 0, and is counted in ``nonfinite``: a NaN stored in replay
+would reach the target network, where discount 0 times NaN is still NaN, and poison every
+update after it.
+
 Done envs are reset automatically inside ``step``. The reset is computed only on steps where
 some env is done (``lax.cond`` over the batch), which for DM Control is once per 1000 steps.
 Under ``jax.vmap`` a batched predicate would turn that ``cond`` into a ``select`` that
@@ -69,6 +74,8 @@ class StepResult:
   """Return of the episode that ended here (valid where done)."""
   episode_length: jax.Array
   """Length of the episode that ended here (valid where done)."""
+  nonfinite: jax.Array
+  """1.0 where the physics produced a non-finite observation or reward (then a termination)."""
 
   @property
   def done(self) -> jax.Array:
@@ -93,17 +100,20 @@ class BatchedEnv:
   def step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
     action = jnp.clip(action, -1.0, 1.0)
     physics = jax.vmap(self._step_one)(state.physics, action)
-    reward = jnp.nan_to_num(physics.reward.astype(jnp.float32))
-    termination = (physics.done > 0).astype(jnp.float32)
+    reward = physics.reward.astype(jnp.float32)
+    finite = jnp.all(jnp.isfinite(physics.obs), axis=-1) & jnp.isfinite(reward)
+    obs = jnp.where(finite[:, None], physics.obs, 0.0)
+    reward = jnp.where(finite, reward, 0.0)
+    termination = ((physics.done > 0) | ~finite).astype(jnp.float32)
     episode_step = state.episode_step + 1
     truncation = (episode_step >= self.spec.episode_length).astype(jnp.float32)
     truncation = truncation * (1.0 - termination)
     episode_return = state.episode_return + reward
     done = jnp.maximum(termination, truncation)
     result = StepResult(reward=reward, termination=termination, truncation=truncation,
-                        final_obs=physics.obs, episode_return=episode_return,
-                        episode_length=episode_step)
-    state = EnvState(physics=physics, obs=physics.obs, episode_step=episode_step,
+                        final_obs=obs, episode_return=episode_return,
+                        episode_length=episode_step, nonfinite=(~finite).astype(jnp.float32))
+    state = EnvState(physics=physics, obs=obs, episode_step=episode_step,
                      episode_return=episode_return, key=state.key)
     state = jax.lax.cond(_any_over_seeds(jnp.any(done > 0)), self._reset_done,
                          lambda s, d: s, state, done)

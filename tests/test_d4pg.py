@@ -24,6 +24,7 @@ from tasks.registry import get_task
     (dict(batch_size=2048, replay_size=1024, min_replay_size=100, num_envs=1),
      "batch_size (2048) must be <= replay_size (1024)"),
     (dict(n_step=0), "n_step must be >= 1, got 0"),
+    (dict(max_grad_norm=0.0), "max_grad_norm must be > 0 or None, got 0.0"),
     (dict(critic="quantile"),
      "critic must be one of categorical, mixture_of_gaussians, scalar, got 'quantile'"),
     (dict(replay_size=4096, min_replay_size=100, num_envs=1024),

@@ -282,3 +282,35 @@ def test_seeds_vmapped_keep_the_reset_a_cond_and_their_own_streams():
   assert np.asarray(together[1]).sum() > 10  # several episodes ended, at different steps
   jaxpr = str(jax.make_jaxpr(jax.vmap(rollout, axis_name=SEED_AXIS))(keys))
   assert "cond[" in jaxpr
+
+
+def test_a_physics_blow_up_ends_the_episode_with_finite_outputs():
+  """Env 1 blows up (NaN observation, inf reward) at its third step: that step is a
+  termination with a zeroed observation and reward 0, counted in ``nonfinite``; the env is
+  reset, and the healthy env 0 is untouched."""
+  def reset(key):
+    return ToyState(obs=jnp.zeros(2), reward=jnp.float32(0), done=jnp.float32(0),
+                    t=jnp.int32(0))
+
+  def step(s, action):
+    t = s.t + 1
+    blow_up = (action[0] > 0) & (t == 3)
+    obs = jnp.where(blow_up, jnp.array([jnp.nan, 1.0]), jnp.stack([t, 1.0]).astype(jnp.float32))
+    return s.replace(obs=obs, reward=jnp.where(blow_up, jnp.inf, 1.0), done=jnp.float32(0), t=t)
+
+  env = make_toy_env("pendulum_swingup", 1000, reset, step)
+  state = env.reset(jax.random.PRNGKey(0), 2)
+  results = []
+  for _ in range(4):
+    state, result = env.step(state, jnp.array([[-1.0], [1.0]]))
+    results.append(result)
+  third = results[2]
+  np.testing.assert_array_equal(third.nonfinite, [0.0, 1.0])
+  np.testing.assert_array_equal(third.termination, [0.0, 1.0])
+  np.testing.assert_array_equal(third.final_obs, [[3.0, 1.0], [0.0, 0.0]])
+  np.testing.assert_array_equal(third.reward, [1.0, 0.0])
+  np.testing.assert_array_equal(third.episode_return, [3.0, 2.0])
+  # Env 1 restarted: one step into its new episode, env 0 four steps into its first.
+  np.testing.assert_array_equal(state.episode_step, [4, 1])
+  for r in results:
+    assert np.isfinite(np.asarray(r.final_obs)).all() and np.isfinite(np.asarray(r.reward)).all()

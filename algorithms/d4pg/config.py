@@ -58,6 +58,9 @@ class D4PGConfig:
   """Exploration process; 'ou' is Ornstein-Uhlenbeck noise as in the original DDPG."""
   ou_theta: float = 0.15
   """Mean reversion of the OU process (Lillicrap et al. 2016)."""
+  max_grad_norm: float | None = 40.0
+  """Clip each network's gradient to this global norm before Adam; None: no clipping. Not in
+  the paper; Acme's D4PG clips both networks at 40 by default (``clipping=True``)."""
   t_target: int = 100
   """Learner steps between copies of the online networks into the target networks."""
   target_polyak: float = 0.0
@@ -99,6 +102,8 @@ class D4PGConfig:
            f"min_replay_size ({self.min_replay_size}) must be <= replay_size ({self.replay_size})")
     _check(self.actor_lr > 0 and self.critic_lr > 0, "learning rates must be > 0")
     _check(self.sigma >= 0, f"sigma must be >= 0, got {self.sigma}")
+    _check(self.max_grad_norm is None or self.max_grad_norm > 0,
+           f"max_grad_norm must be > 0 or None, got {self.max_grad_norm}")
     _check(self.t_target >= 1 and self.t_actors >= 1, "t_target and t_actors must be >= 1")
     _check(0.0 <= self.target_polyak <= 1.0, "target_polyak must be in [0, 1]")
     for name in ("actor_layers", "critic_layers", "terrain_layers"):

@@ -99,7 +99,10 @@ class D4PG(sharding.Sharded):
         noise=jax.sharding.PartitionSpec(sharding.AXIS))
 
   def _optimizers(self):
-    return optax.adam(self.config.actor_lr), optax.adam(self.config.critic_lr)
+    c = self.config
+    clip = ([optax.clip_by_global_norm(c.max_grad_norm)] if c.max_grad_norm is not None else [])
+    return (optax.chain(*clip, optax.adam(c.actor_lr)),
+            optax.chain(*clip, optax.adam(c.critic_lr)))
 
   # -- interface -----------------------------------------------------------------------
   def init(self, key: jax.Array) -> D4PGState:
@@ -225,6 +228,9 @@ class D4PG(sharding.Sharded):
         learner_steps=learner_steps)
     metrics = self.shards.mean({"critic_loss": critic_loss, "actor_loss": actor_loss,
                                 "n_step_discount_mean": batch.discount_t.mean()})
+    # Before clipping: a norm that grows over a run is the first sign of a divergence.
+    metrics.update(actor_grad_norm=optax.global_norm(actor_grads),
+                   critic_grad_norm=optax.global_norm(critic_grads))
     return state, priority, metrics
 
   def _critic_loss(self, critic_params, target: Params, batch: replay_lib.Batch,
@@ -260,11 +266,13 @@ def _every(step: jax.Array, period: int, new: Any, old: Any) -> Any:
 def _episode_metrics(results, shards: sharding.Shards) -> dict[str, jax.Array]:
   """Mean return of the training episodes that ended in this iteration (on every device)."""
   done = results.done
-  n, total = shards.sum((done.sum(), (done * results.episode_return).sum()))
+  n, total, nonfinite = shards.sum(
+      (done.sum(), (done * results.episode_return).sum(), results.nonfinite.sum()))
   safe = jnp.maximum(n, 1.0)
   return {"episodes": n,
           "episode_return": jnp.where(n > 0, total / safe, jnp.nan),
-          "reward_mean": shards.mean(results.reward.mean())}
+          "reward_mean": shards.mean(results.reward.mean()),
+          "nonfinite_steps": nonfinite}  # physics blow-ups, ended as terminations
 
 
 def build(env: BatchedEnv, config: D4PGConfig, name: str = "d4pg") -> D4PG:
