@@ -90,7 +90,21 @@ case $part in
   s3c) anchor ppo walker_walk 1.5 190  # a harder task (issue 4); one seed each, per-step speed
       SEEDS=1 train ppo walker_walk 1.5 180 ppo_1seed
       train d4pg walker_walk 1.5 200 d4pg_b1024 --batch-size 1024 ${D4PG_ARGS:-} ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s3a, s3b or s3c)"; exit 2 ;;
+  # Next slots. s4: does D4PG at batch 4096 still diverge with gradient clipping (session 3's
+  # run did, without it), and Brax PPO and one-seed PPO on the same card as Brax SAC.
+  s4) train d4pg cartpole_swingup 1.5 170 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
+        --critic-lr 3e-4
+      anchor ppo cartpole_swingup 1.5 160
+      SEEDS=1 train ppo cartpole_swingup 1.5 160 ppo_1seed ;;
+  # s5 (right after s4, carrying warp's other parts): the sim ceiling on both backends.
+  s5) sim warp 200 cartpole_swingup walker_walk cheetah_run humanoid_run
+      sim mjx 200 cartpole_swingup walker_walk cheetah_run humanoid_run ;;
+  # s6: the harder task (issue 4).
+  s6) train d4pg walker_walk 1.5 190 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
+        --critic-lr 3e-4
+      anchor ppo walker_walk 1.5 180
+      anchor sac walker_walk 1.5 180 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s3a, s3b, s3c, s4, s5 or s6)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
