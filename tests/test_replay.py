@@ -233,10 +233,10 @@ def test_uniform_sampling_after_wrap_around_covers_exactly_the_sampleable_items(
 
 
 def test_inverse_cdf_by_hand_never_returns_a_zero_weight_item():
-  """cdf = 0.5, 0.5, 2.5, 2.5, 2.5: u * 2.5 picks the first cumulative value above it. u at
-  (or, by float32 rounding of u * total, past) the end takes the last positive weight, 2, not
-  the zero-weight 4: an unsampleable item there would get a zero probability, an infinite
-  importance weight and NaN losses."""
+  """cdf = 0.5, 0.5, 2.5, 2.5, 2.5: u * 2.5 picks the first cumulative value above it. A
+  target at or past the end (u < 1 should never give one; the guard is for rounding) takes
+  the last positive weight, 2, not the zero-weight 4, whose zero probability would mean an
+  infinite importance weight."""
   w = _f32([0.5, 0.0, 2.0, 0.0, 0.0])
   u = _f32([0.0, 0.19, 0.2, 0.5, 0.999, 1.0, 1.5])
   np.testing.assert_array_equal(replay._inverse_cdf(w, u), [0, 0, 2, 2, 2, 2, 2])

@@ -118,8 +118,10 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
   the whole batch, with no loop: on an accelerator it costs less than a sum tree's log R
   dependent gathers at R = 1e6. One float32 cumulative sum over all R items would round
   each item's share to a step of ~6e-8 of the total, so the rate of an item below that step
-  would be off by up to half a step; two levels keep every sum to ~sqrt(R) terms. alpha = 0 (uniform replay) skips all of it:
-  every weight is 1 and the sampleable items are a contiguous run of rows (``_sample_uniform``).
+  would be off by up to half a step; two levels keep every sum to ~sqrt(R) terms. (The
+  search is a comparison count, not ``jnp.searchsorted``, whose default is a device loop of
+  log2 R launches.) alpha = 0 (uniform replay) skips all of it: every weight is 1 and the
+  sampleable items are a contiguous run of rows (``_sample_uniform``).
 
   With ``axis_name`` the table is shard d of D equal shards and ``batch_size`` is this
   shard's B / D: sampling is stratified. Item i of shard d is drawn with P_d(i) = p_i^alpha /
@@ -166,9 +168,9 @@ def _two_level_draw(p: jax.Array, key: jax.Array, batch_size: int) -> tuple[jax.
 
 def _inverse_cdf(weights: jax.Array, u: jax.Array) -> jax.Array:
   """For [L] or [B, L] weights >= 0 and u in [0, 1) of shape [B]: per draw, the first index
-  whose cumulative weight exceeds u times the total. Where rounding puts u times the total at
-  or past the last cumulative value, the last positive weight is taken, never a zero-weight
-  index beyond it."""
+  whose cumulative weight exceeds u times the total. u < 1 keeps the target below the last
+  cumulative value; should rounding (a parallel scan need not be monotone) ever put it there,
+  the last positive weight is taken, never a zero-weight index beyond it."""
   cdf = jnp.cumsum(weights, axis=-1)
   target = u[:, None] * cdf[..., -1:]
   idx = jnp.sum(cdf <= target, axis=-1)
