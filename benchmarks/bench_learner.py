@@ -42,12 +42,18 @@ def _filled(algo, key):
   return state.replace(replay=full)
 
 
-def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs) -> dict:
+def _filled_agent(task, backend, **overrides):
+  """(agent, its config, a state with a full table): D4PG's defaults for ``task`` with
+  ``overrides``."""
   spec = get_task(task)
-  cfg = dataclasses.replace(defaults("d4pg", spec), batch_size=batch, prioritized=prioritized,
-                            replay_size=replay_size, num_envs=num_envs)
+  cfg = dataclasses.replace(defaults("d4pg", spec), **overrides)
   algo = build(make_env(spec, backend), cfg)
-  state = _filled(algo, jax.random.PRNGKey(0))
+  return algo, cfg, _filled(algo, jax.random.PRNGKey(0))
+
+
+def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs) -> dict:
+  algo, cfg, state = _filled_agent(task, backend, batch_size=batch, prioritized=prioritized,
+                                   replay_size=replay_size, num_envs=num_envs)
 
   def learn(state, key):
     return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]
@@ -61,11 +67,8 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
 
 def breakdown(task, backend, batch, updates, replay_size) -> dict:
   """Milliseconds per learner step spent in each part; each part is U calls in one scan."""
-  spec = get_task(task)
-  cfg = dataclasses.replace(defaults("d4pg", spec), batch_size=batch, replay_size=replay_size,
-                            num_envs=1024)
-  algo = build(make_env(spec, backend), cfg)
-  state = _filled(algo, jax.random.PRNGKey(0))
+  algo, cfg, state = _filled_agent(task, backend, batch_size=batch, replay_size=replay_size,
+                                   num_envs=1024)
   r, keys = state.replay, jax.random.split(jax.random.PRNGKey(1), updates)
   alpha, beta = cfg.priority_exponent, cfg.importance_exponent
   idx0, w0 = replay_lib.sample_indices(r, keys[0], batch, cfg.n_step, alpha, beta)
@@ -124,10 +127,7 @@ def breakdown(task, backend, batch, updates, replay_size) -> dict:
 
 
 def loop_split(task, backend, num_envs, replay_size, iterations) -> dict:
-  spec = get_task(task)
-  cfg = dataclasses.replace(defaults("d4pg", spec), num_envs=num_envs, replay_size=replay_size)
-  algo = build(make_env(spec, backend), cfg)
-  state = _filled(algo, jax.random.PRNGKey(0))
+  algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size)
 
   def repeat(fn):
     return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)

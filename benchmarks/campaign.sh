@@ -41,12 +41,6 @@ sim() {  # sim BACKEND LIMIT_S TASKS...
     2> "$out/sim_$backend.log"
   pack
 }
-learner() {  # learner LIMIT_S: the learner's parts and rates, the loop split at K = 1024, 4096
-  timeout "$1" python -m benchmarks.bench_learner --batch-sizes 256 1024 4096 --breakdown \
-    --num-envs 1024 4096 --updates 200 --iterations 3 --out "$out/learner.json" \
-    2> "$out/learner.log"
-  pack
-}
 
 case $part in
   1) train d4pg cartpole_swingup 1.5 200
@@ -68,28 +62,13 @@ case $part in
   3) train d4pg walker_walk 1.5 200
      train ppo walker_walk 1.5 190
      anchor ppo walker_walk 1.5 190 ;;
-  s3a) learner 200  # session 3, first call (no warp yet)
-      # Is the learner launch-bound? The same at batch 256 with while loops in CUDA graphs.
-      XLA_FLAGS=--xla_gpu_enable_command_buffer=+WHILE,+CONDITIONAL timeout 70 \
-        python -m benchmarks.bench_learner --batch-sizes 256 --skip-loop --updates 200 \
-        --out "$out/learner_cmdbuf.json" 2> "$out/learner_cmdbuf.log"
-      anchor sac cartpole_swingup 1.5 190
-      sim mjx 100 cartpole_swingup walker_walk cheetah_run humanoid_run ;;
-  s3b) sim warp 200 cartpole_swingup walker_walk cheetah_run humanoid_run  # warp has arrived
-      # D4PG with fewer, larger batches at the paper's replay ratio (32); D4PG_ARGS overrides.
-      train d4pg cartpole_swingup 1.5 190 d4pg_b1024 --batch-size 1024 ${D4PG_ARGS:-}
-      train d4pg cartpole_swingup 1.5 190 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
-        --critic-lr 3e-4 ${D4PG_ARGS:-} ;;
   s3) timeout 150 python -m benchmarks.bench_learner --batch-sizes 256 4096 --breakdown \
         --num-envs 4096 --updates 200 --iterations 3 --out "$out/learner.json" \
-        2> "$out/learner.log"  # session 3's one slot: s3a and s3b cut to fit
+        2> "$out/learner.log"  # session 3's one slot
       pack
       train d4pg cartpole_swingup 1.5 170 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
         --critic-lr 3e-4
       anchor sac cartpole_swingup 1.5 180 ;;
-  s3c) anchor ppo walker_walk 1.5 190  # a harder task (issue 4); one seed each, per-step speed
-      SEEDS=1 train ppo walker_walk 1.5 180 ppo_1seed
-      train d4pg walker_walk 1.5 200 d4pg_b1024 --batch-size 1024 ${D4PG_ARGS:-} ;;
   # Next slots. s4: does D4PG at batch 4096 still diverge with gradient clipping (session 3's
   # run did, without it), and Brax PPO and one-seed PPO on the same card as Brax SAC.
   s4) train d4pg cartpole_swingup 1.5 170 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
@@ -104,7 +83,7 @@ case $part in
         --critic-lr 3e-4
       anchor ppo walker_walk 1.5 180
       anchor sac walker_walk 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s3a, s3b, s3c, s4, s5 or s6)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5 or s6)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
