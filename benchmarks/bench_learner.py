@@ -7,7 +7,7 @@
    of the sampler rolled (a device loop) against unrolled.
 3. The full training iteration at K parallel envs, split into simulation + acting
    (``_act``), learning (``_learn``) and everything else (full - act - learn: replay
-   insertion, priority writes, counters, host syncs).
+   insertion, priority writes, counters, host syncs), at each K and loop batch size.
 
   python -m benchmarks.bench_learner --task cartpole_swingup --backend mjx \
       --batch-sizes 256 512 --num-envs 1024 4096 --out benchmarks/results/learner.json
@@ -126,8 +126,10 @@ def breakdown(task, backend, batch, updates, replay_size) -> dict:
   return row
 
 
-def loop_split(task, backend, num_envs, replay_size, iterations) -> dict:
-  algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size)
+def loop_split(task, backend, num_envs, replay_size, iterations, batch=None) -> dict:
+  overrides = {} if batch is None else {"batch_size": batch}
+  algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size,
+                                   **overrides)
 
   def repeat(fn):
     return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
@@ -158,6 +160,8 @@ def main(argv=None) -> int:
   p.add_argument("--replay-size", type=int, default=1_000_000)
   p.add_argument("--updates", type=int, default=500)
   p.add_argument("--iterations", type=int, default=10)
+  p.add_argument("--loop-batch-sizes", nargs="+", type=int, default=[None],
+                 help="learner batch sizes of the loop split (default: the task's)")
   p.add_argument("--skip-loop", action="store_true")
   p.add_argument("--breakdown", action="store_true",
                  help="also split one learner step into its parts at each batch size")
@@ -178,10 +182,11 @@ def main(argv=None) -> int:
       print(rows[-1], file=sys.stderr, flush=True)
       save(echo=False)
   if not a.skip_loop:
-    for k in a.num_envs:
-      rows.append(loop_split(a.task, a.backend, k, a.replay_size, a.iterations))
-      print(rows[-1], file=sys.stderr, flush=True)
-      save(echo=False)
+    for batch in a.loop_batch_sizes:
+      for k in a.num_envs:
+        rows.append(loop_split(a.task, a.backend, k, a.replay_size, a.iterations, batch))
+        print(rows[-1], file=sys.stderr, flush=True)
+        save(echo=False)
   save()
   return 0
 

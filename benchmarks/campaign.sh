@@ -69,13 +69,13 @@ case $part in
       train d4pg cartpole_swingup 1.5 170 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
         --critic-lr 3e-4
       anchor sac cartpole_swingup 1.5 180 ;;
-  # Next slots. s4 (mjx only, so it fits a first call): the loop's time split at K = 1024
-  # and 4096, the mjx sim ceiling, and does D4PG at batch 4096 still diverge with gradient
-  # clipping (session 3's run did, without it).
-  s4) timeout 120 python -m benchmarks.bench_learner --batch-sizes --num-envs 1024 4096 \
-        --iterations 3 --out "$out/loop.json" 2> "$out/loop.log"
+  # Next slots. s4 (mjx only, so it fits a first call): the loop's time split at K = 4096
+  # and 1024, batch 4096 and 256; the mjx sim ceiling; and does D4PG at batch 4096 still
+  # diverge with gradient clipping (session 3's run did, without it).
+  s4) timeout 200 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 256 \
+        --num-envs 4096 1024 --iterations 3 --out "$out/loop.json" 2> "$out/loop.log"
       pack
-      sim mjx 200 cartpole_swingup walker_walk cheetah_run humanoid_run
+      sim mjx 170 cartpole_swingup walker_walk cheetah_run humanoid_run
       train d4pg cartpole_swingup 1.5 170 d4pg_b4096_lr3e-4 --batch-size 4096 --actor-lr 3e-4 \
         --critic-lr 3e-4 ;;
   # s5 (right after s4, carrying warp's other parts): the warp sim ceiling, and Brax PPO and
