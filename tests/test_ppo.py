@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import rlax
 
-from algorithms.common import normalization
+from algorithms.common import episodes, normalization, sharding
 from algorithms.ppo import losses
 from algorithms.ppo.networks import TanhNormal
 from algorithms.ppo.ppo import PPOConfig, build
@@ -108,6 +108,27 @@ def test_tanh_normal_entropy_estimate_matches_quadrature():
   params = jnp.tile(_f32([[mu, rho]]), (50_000, 1))
   estimate = jnp.mean(dist.entropy(params, jax.random.PRNGKey(3)))
   np.testing.assert_allclose(estimate, exact, atol=0.01)
+
+
+# ---------------------------------------------------------------- training-episode metrics
+
+
+def test_episode_metrics_by_hand():
+  # Three steps of two envs: env 0 ends an episode of return 5 at t=1, env 1 one of return 2
+  # at t=2 after a physics blow-up.
+  done = _f32([[0, 0], [1, 0], [0, 1]])
+  episode_return = _f32([[1, 1], [5, 1], [0, 2]])
+  reward = _f32([[1, 1], [4, 0], [0, 1]])
+  nonfinite = _f32([[0, 0], [0, 0], [0, 1]])
+  m = episodes.episode_metrics(done, episode_return, reward, nonfinite, sharding.Shards(1))
+  np.testing.assert_allclose(m["episodes"], 2)
+  np.testing.assert_allclose(m["episode_return"], (5 + 2) / 2)
+  np.testing.assert_allclose(m["reward_mean"], 7 / 6)
+  np.testing.assert_allclose(m["nonfinite_steps"], 1)
+  # No episode ended: NaN, which the harness's mean over iterations skips (a 0 would count).
+  none = episodes.episode_metrics(jnp.zeros_like(done), episode_return, reward, nonfinite,
+                                  sharding.Shards(1))
+  assert none["episodes"] == 0 and np.isnan(none["episode_return"])
 
 
 # ---------------------------------------------------------------- normaliser
@@ -215,7 +236,10 @@ def test_same_seed_same_result(cartpole):
   assert int(a.actor_steps[0]) == 2 * _CI.num_envs * _CI.rollout_length
   assert int(a.learner_steps[0]) == 2 * _CI.num_updates_per_batch * _CI.num_minibatches
   for name, value in ma.items():
-    assert value.shape == (_SEEDS,) and np.all(np.isfinite(value)), name
+    assert value.shape == (_SEEDS,), name
+    # episode_return is NaN exactly when no training episode ended in the rollout.
+    finite = ma["episodes"] > 0 if name == "episode_return" else True
+    np.testing.assert_array_equal(np.isfinite(value), finite, err_msg=name)
     np.testing.assert_array_equal(value, mb[name])
   # Different seeds in the batch learn differently.
   assert not np.array_equal(a.params.policy["params"]["MLP_0"]["Dense_0"]["kernel"][0],

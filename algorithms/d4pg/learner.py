@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from algorithms.common import sharding
+from algorithms.common import episodes, sharding
 from algorithms.common.networks import Critic, DeterministicActor
 from algorithms.d4pg import replay as replay_lib
 from algorithms.d4pg.config import D4PGConfig
@@ -164,7 +164,8 @@ class D4PG(sharding.Sharded):
     replay = replay_lib.insert(state.replay, *stored)
     state = state.replace(env_state=env_state, noise=noise, replay=replay, key=key,
                           actor_steps=state.actor_steps + self.steps_per_iteration)
-    return state, _episode_metrics(results, self.shards)
+    return state, episodes.episode_metrics(results.done, results.episode_return,
+                                           results.reward, results.nonfinite, self.shards)
 
   def _next_noise(self, noise: jax.Array, key: jax.Array) -> jax.Array:
     c = self.config
@@ -261,18 +262,6 @@ def _every(step: jax.Array, period: int, new: Any, old: Any) -> Any:
     return new
   take = step % period == 0
   return jax.tree.map(lambda n, o: jnp.where(take, n, o), new, old)
-
-
-def _episode_metrics(results, shards: sharding.Shards) -> dict[str, jax.Array]:
-  """Mean return of the training episodes that ended in this iteration (on every device)."""
-  done = results.done
-  n, total, nonfinite = shards.sum(
-      (done.sum(), (done * results.episode_return).sum(), results.nonfinite.sum()))
-  safe = jnp.maximum(n, 1.0)
-  return {"episodes": n,
-          "episode_return": jnp.where(n > 0, total / safe, jnp.nan),
-          "reward_mean": shards.mean(results.reward.mean()),
-          "nonfinite_steps": nonfinite}  # physics blow-ups, ended as terminations
 
 
 def build(env: BatchedEnv, config: D4PGConfig, name: str = "d4pg") -> D4PG:

@@ -35,7 +35,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from algorithms.common import normalization, sharding
+from algorithms.common import episodes, normalization, sharding
 from algorithms.ppo import losses
 from algorithms.ppo.networks import PolicyNetwork, TanhNormal, ValueNetwork
 from tasks.env import BatchedEnv, EnvState
@@ -304,21 +304,13 @@ class PPO(sharding.Sharded):
       transition = Rollout(obs=obs, raw_action=raw_action, log_prob=log_prob,
                            reward=result.reward, termination=result.termination,
                            truncation=result.truncation, next_obs=result.final_obs)
-      return env_state, (transition, result.done, result.episode_return, result.nonfinite)
+      return env_state, (transition, result)
 
     unroll = lambda env_state: jax.lax.scan(
         step, env_state, jax.random.split(key, self.config.rollout_length))
-    env_state, (rollout, done, episode_return, nonfinite) = shards.run_envs(
-        state.env_state, unroll)
-    episodes, returns, nonfinite = shards.sum(
-        (jnp.sum(done), jnp.sum(done * episode_return), jnp.sum(nonfinite)))
-    metrics = {
-        "reward_mean": shards.mean(jnp.mean(rollout.reward)),
-        "episodes": episodes,
-        # Mean return of the episodes that ended in this rollout; 0 when none did.
-        "episode_return": returns / jnp.maximum(episodes, 1.0),
-        "nonfinite_steps": nonfinite,  # physics blow-ups, ended as terminations (tasks/env.py)
-    }
+    env_state, (rollout, result) = shards.run_envs(state.env_state, unroll)
+    metrics = episodes.episode_metrics(result.done, result.episode_return, result.reward,
+                                       result.nonfinite, shards)
     return env_state, rollout, metrics
 
   def _make_batch(self, value_params, obs_stats, rollout: Rollout):
