@@ -30,7 +30,7 @@ from tasks import get_task, make_env
 
 def _filled(algo, key):
   """A state whose replay table is full of random transitions, so every item is sampleable."""
-  state = algo.init(key)
+  state = jax.jit(algo.init)(key)  # eagerly, the env reset alone takes minutes on a GPU
   r = state.replay
   t, k = r.reward.shape
   ks = jax.random.split(key, 4)

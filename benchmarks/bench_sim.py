@@ -1,7 +1,8 @@
 """bench-sim: raw simulator throughput, the ceiling of every training loop.
 
 Env steps/s with uniform random actions inside one jitted ``lax.scan`` (automatic resets
-included), per task, backend and batch size; compile time is reported apart.
+included), per task, backend and batch size; compile time and set-up (building the env and
+its jitted reset) are reported apart.
 
   python -m benchmarks.bench_sim --tasks cartpole_swingup cheetah_run --backends mjx warp \
       --batch-sizes 1024 4096 8192 --steps 200 --out benchmarks/results/sim.json
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 import jax
 import jax.numpy as jnp
@@ -30,11 +32,18 @@ def rollout_fn(env, batch: int, steps: int):
 
 
 def measure(task: str, backend: str, batch: int, steps: int) -> dict:
+  t = time.perf_counter()
   env = make_env(get_task(task), backend)
-  state = env.reset(jax.random.PRNGKey(0), batch)
+  # Jitted: run eagerly, a reset dispatches and compiles each of the physics' thousands of
+  # primitives on its own, again for every batch size: 35 s per size on 2 CPU cores, and on
+  # an H100 cartpole at 8192 had not finished after 140 s.
+  reset = jax.jit(env.reset, static_argnums=1)
+  state = jax.block_until_ready(reset(jax.random.PRNGKey(0), batch))
+  setup_s = time.perf_counter() - t
   compile_s, run_s, _ = timed(rollout_fn(env, batch, steps), state, jax.random.PRNGKey(1))
   return {"task": task, "backend": backend, "batch": batch, "steps": steps,
-          "compile_s": round(compile_s, 2), "run_s": round(run_s, 4),
+          "setup_s": round(setup_s, 2), "compile_s": round(compile_s, 2),
+          "run_s": round(run_s, 4),
           "env_steps_per_s": round(batch * steps / run_s)}
 
 

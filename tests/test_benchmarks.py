@@ -1,13 +1,16 @@
-"""Tests of the benchmark tools that need no GPU: the Brax anchor's bookkeeping."""
+"""Tests of the benchmark tools that need no GPU: the Brax anchor's bookkeeping, bench-sim's
+rows."""
 
 from __future__ import annotations
+
+import json
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks import anchor_brax
+from benchmarks import anchor_brax, bench_sim
 from harness import logs
 from reports.runs import load_runs
 
@@ -105,3 +108,13 @@ def test_anchor_logs_are_readable_runs(tmp_path):
   rec.finish()
   (run,) = load_runs([tmp_path])
   assert run.variant == "brax_ppo" and run.task == "cartpole_swingup"
+
+
+def test_bench_sim_writes_a_row_per_measurement(tmp_path):
+  out = tmp_path / "sim.json"
+  assert bench_sim.main(["--tasks", "cartpole_swingup", "--batch-sizes", "4", "--steps", "3",
+                         "--out", str(out)]) == 0
+  (row,) = json.loads(out.read_text())["rows"]
+  assert row["batch"] == 4 and row["steps"] == 3
+  assert row["env_steps_per_s"] == pytest.approx(4 * 3 / row["run_s"], rel=0.05)  # run_s rounded
+  assert min(row["setup_s"], row["compile_s"], row["run_s"]) > 0
