@@ -5,7 +5,7 @@
   benchmark = "quick"        # matches config["benchmark"]; runs that record none match any
   task = "cartpole_swingup"
   variant = "d4pg"
-  metric = "eval_return_at"  # or "time_to_return"
+  metric = "eval_return_at"  # or "time_to_return", "env_steps_per_s"
   budget_actor_steps = 100000  # eval_return_at: or budget_wall_clock_s
   return_threshold = 800       # time_to_return
   bound = 150
@@ -30,10 +30,10 @@ import numpy as np
 
 from harness.logs import LogFormatError
 from reports import stats
-from reports.runs import Run, load_runs, mean_curve, return_at_budget
+from reports.runs import Run, load_runs, mean_curve, mean_rate, return_at_budget
 
 SECTIONS = ("cpu", "gpu")
-METRICS = ("eval_return_at", "time_to_return")
+METRICS = ("eval_return_at", "time_to_return", "env_steps_per_s")
 _BUDGETS = {"budget_actor_steps": "actor_steps", "budget_wall_clock_s": "wall_clock_s"}
 
 
@@ -93,10 +93,16 @@ def matching_runs(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> l
 
 
 def metric_value(runs: Sequence[Run], entry: dict[str, Any]) -> tuple[float, str]:
-  """(value, "k/n seeds") of the entry's metric over ``runs``."""
-  if entry["metric"] == "eval_return_at":
-    key = next(k for k in _BUDGETS if k in entry)
-    vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key])) for r in runs])
+  """(value, "k/n seeds") of the entry's metric over ``runs``.
+
+  eval_return_at and env_steps_per_s are means over the seeds that have a value;
+  time_to_return reads the mean-over-seeds curve."""
+  if entry["metric"] in ("eval_return_at", "env_steps_per_s"):
+    if entry["metric"] == "env_steps_per_s":  # per seed: 3 seeds in one program share a card
+      vals = np.array([mean_rate(r, "env_steps_per_s") for r in runs])
+    else:
+      key = next(k for k in _BUDGETS if k in entry)
+      vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key])) for r in runs])
     ok = np.isfinite(vals)
     return (float(vals[ok].mean()) if ok.any() else float("nan")), f"{ok.sum()}/{len(runs)}"
   t = stats.first_crossing(*mean_curve(list(runs), "wall_clock_s"),
@@ -112,14 +118,17 @@ def evaluate(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> Outcom
                    f"task {entry['task']}, variant {entry['variant']})")
   value, seeds = metric_value(matched, entry)
   if math.isnan(value):
-    return Outcome(section, entry, None, seeds, False,
-                   "no matching run reached the budget (unfinished, or no evaluation before it)")
+    why = ("no matching run logged a rate" if entry["metric"] == "env_steps_per_s" else
+           "no matching run reached the budget (unfinished, or no evaluation before it)")
+    return Outcome(section, entry, None, seeds, False, why)
   bound = float(entry["bound"])
   passed = value >= bound if entry["direction"] == "min" else value <= bound
   return Outcome(section, entry, value, seeds, passed)
 
 
 def _describe(entry: dict[str, Any]) -> str:
+  if entry["metric"] == "env_steps_per_s":
+    return "env_steps_per_s"
   if entry["metric"] == "time_to_return":
     return f"time_to_return({entry['return_threshold']})"
   key = next(k for k in _BUDGETS if k in entry)

@@ -20,7 +20,8 @@ import numpy as np
 
 from harness.logs import LogFormatError
 from reports import figures, stats
-from reports.runs import Run, final_returns, group_by, load_runs, mean_curve, return_at_budget
+from reports.runs import (Run, final_returns, group_by, load_runs, mean_curve, mean_rate,
+                          return_at_budget)
 
 # Returns to reach, from the paper's control-suite curves (about where D4PG plateaus).
 DEFAULT_THRESHOLDS: dict[str, float] = {
@@ -137,8 +138,8 @@ def throughput_table(runs: Sequence[Run]) -> Table:
   header = ["task", "variant", "env steps/s", "updates/s", "compile s", "device", "backend"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
-    env = _mean_of(_mean_of(r.series("env_steps_per_s")) for r in rs)
-    upd = _mean_of(_mean_of(r.series("updates_per_s")) for r in rs)
+    env = _mean_of(mean_rate(r, "env_steps_per_s") for r in rs)
+    upd = _mean_of(mean_rate(r, "updates_per_s") for r in rs)
     comp = _mean_of(r.last("compile_s") for r in rs)
     rows.append([task, variant, _num(env, 0), _num(upd, 1), _num(comp, 1),
                  _distinct(r.device for r in rs), _distinct(r.backend for r in rs)])

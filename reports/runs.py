@@ -129,6 +129,15 @@ def return_at_budget(run: Run, x_key: str, budget: float) -> float:
   return float(y[ok][-1]) if reached and ok.any() else float("nan")
 
 
+def mean_rate(run: Run, key: str = "env_steps_per_s") -> float:
+  """A logged rate (``env_steps_per_s``, ``updates_per_s``) averaged over the run's logging
+  intervals; NaN if none was logged. Each interval counts training only (no compilation or
+  evaluation), so this is the loop's steady rate."""
+  v = run.series(key)
+  v = v[np.isfinite(v)]
+  return float(v.mean()) if v.size else float("nan")
+
+
 def mean_curve(runs: list[Run], x_key: str) -> tuple[np.ndarray, np.ndarray]:
   """The mean-over-seeds eval curve on the union of the runs' eval points, where all cover."""
   pts = [r.evals(x_key) for r in runs]

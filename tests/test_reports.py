@@ -19,7 +19,8 @@ CHROMIUM = pathlib.Path("/usr/bin/chromium")
 
 def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg", seed=0,
              returns=(100.0, 400.0, 800.0), steps_per_eval=50_000, secs_per_eval=10.0,
-             status="finished", device="cpu", algo_config=None, benchmark="quick"):
+             status="finished", device="cpu", algo_config=None, benchmark="quick",
+             env_steps_per_s=5000.0):
   """A run directory whose eval returns are ``returns`` at steps k*steps_per_eval, k>=1."""
   d = pathlib.Path(root) / name
   cfg = {"algo": algo, "variant": variant, "task": task, "backend": "mjx", "seed": seed,
@@ -33,7 +34,7 @@ def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg"
   for k, ret in enumerate(returns, start=1):
     base = {"actor_steps": k * steps_per_eval, "learner_steps": k * 100,
             "wall_clock_s": k * secs_per_eval, "compile_s": 5.0, "eval_s": k * 1.0,
-            "env_steps_per_s": 5000.0, "updates_per_s": 10.0}
+            "env_steps_per_s": env_steps_per_s, "updates_per_s": 10.0}
     append_jsonl(d / "metrics.jsonl", {**base, "train/critic_loss": 1.0})
     append_jsonl(d / "metrics.jsonl", {**base, "eval_return_mean": ret, "eval_return_std": 1.0,
                                        "eval_return_count": 10})
@@ -331,6 +332,25 @@ direction = "max"
   assert check.check_main([str(runs_root), "--thresholds", path]) == 0
   assert "section gpu: skipped" in capsys.readouterr().out
   assert check.check_main([str(runs_root), "--thresholds", path, "--section", "gpu"]) == 2
+
+
+def test_check_env_steps_per_s_is_the_mean_over_seeds(tmp_path, capsys):
+  root = tmp_path / "runs"
+  for seed, rate in enumerate((4000.0, 6000.0)):
+    make_run(root, f"s{seed}", seed=seed, env_steps_per_s=rate, device="NVIDIA H100")
+  entry = """[[gpu]]
+benchmark = "quick"
+task = "cartpole_swingup"
+variant = "d4pg"
+metric = "env_steps_per_s"
+bound = {bound}
+direction = "min"
+"""
+  ok = write_thresholds(tmp_path / "ok.toml", entry.format(bound=4900))
+  assert check.check_main([str(root), "--thresholds", ok]) == 0
+  assert "5000.0" in capsys.readouterr().out
+  slow = write_thresholds(tmp_path / "slow.toml", entry.format(bound=5100))
+  assert check.check_main([str(root), "--thresholds", slow]) == 1
 
 
 def test_check_rejects_bad_entries(runs_root, tmp_path, capsys):

@@ -78,7 +78,7 @@ def test_dry_run_lists_the_grid(tmp_path, capsys):
   assert not out.exists()
 
 
-@pytest.mark.parametrize("name, cells", [("quick", 2), ("control_ablation", 54), ("suite", 24)])
+@pytest.mark.parametrize("name, cells", [("quick", 2), ("control_ablation", 54), ("suite", 30)])
 def test_shipped_specs_validate(capsys, name, cells):
   assert main(["sweep", f"sweeps/{name}.toml", "--dry-run"]) == 0
   assert len(capsys.readouterr().out.splitlines()) == cells
