@@ -88,7 +88,15 @@ case $part in
         --critic-lr 3e-4
       anchor ppo walker_walk 1.5 180
       anchor sac walker_walk 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5 or s6)"; exit 2 ;;
+  # Session 4 ran s4, s5 and s6 (up to Brax PPO on walker_walk, whose 180 s were all
+  # start-up and compilation). Next: s7 (mjx only, a first call) the mjx ceiling with the
+  # jitted reset, and Brax PPO on walker_walk with room to compile; s8 (carrying warp's
+  # other parts) the rest of the warp ceiling and Brax SAC on walker_walk.
+  s7) sim mjx 200 cartpole_swingup walker_walk cheetah_run humanoid_run
+      anchor ppo walker_walk 1.5 330 ;;
+  s8) sim warp 200 cheetah_run humanoid_run
+      anchor sac walker_walk 1.5 320 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5, s6, s7 or s8)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
