@@ -57,6 +57,10 @@ class RunConfig:
   """Benchmark this run belongs to (threshold checks match on it)."""
   progress: Literal["auto", "bar", "plain", "none"] = "auto"
   """Progress display: a bar on a terminal, plain lines otherwise."""
+  compile_cache: str = "~/.cache/d4pg-bench/xla"
+  """JAX's persistent compilation cache ("" turns it off): a rerun or a resumed run loads
+  its programs instead of compiling them. Not used for the warp backend; an already set
+  JAX_COMPILATION_CACHE_DIR takes precedence."""
   tensorboard: bool = False
   """Also write the metrics as TensorBoard scalars under RUN_DIR/tensorboard (needs the
   ``tensorboard`` extra)."""

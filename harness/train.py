@@ -15,12 +15,14 @@ import json
 import math
 import pathlib
 import signal
+import sys
 import time
 from typing import Any, Callable, Iterator
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.experimental.compilation_cache import compilation_cache
 
 from algorithms.registry import get_algorithm
 from harness import checkpoint, devices, logs, tensorboard
@@ -77,6 +79,7 @@ def train(exp: Experiment, *, resume: bool = False,
   run = exp.run
   if run.tensorboard:
     tensorboard.check_available()
+  _use_compile_cache(run)
   if run.distributed:
     devices.initialize_distributed()
   seeds = list(range(run.seed, run.seed + run.seeds))
@@ -85,6 +88,31 @@ def train(exp: Experiment, *, resume: bool = False,
   for group in groups:
     dirs += _train_group(exp, group, resume, progress_fn)
   return dirs
+
+
+_COMPILE_CACHE_MAX_BYTES = 4 * 2**30
+"""Least-recently-used entries are evicted beyond this (a D4PG program is 1-20 MB)."""
+
+
+def _use_compile_cache(run: RunConfig) -> None:
+  """Points JAX's persistent compilation cache at ``run.compile_cache``.
+
+  Leaves a cache already chosen (JAX_COMPILATION_CACHE_DIR, or by the caller) alone. Skips
+  warp: its kernels are XLA FFI targets that Warp registers by name at run time, and a
+  program loaded in another process would call them by a name Warp does not promise to
+  keep.
+  """
+  if not run.compile_cache or run.backend == "warp" or jax.config.jax_compilation_cache_dir:
+    return
+  path = pathlib.Path(run.compile_cache).expanduser()
+  try:
+    path.mkdir(parents=True, exist_ok=True)
+  except OSError as e:  # a read-only home: compile as without a cache
+    print(f"d4pg-bench: compilation cache off ({e})", file=sys.stderr)
+    return
+  jax.config.update("jax_compilation_cache_dir", str(path))
+  jax.config.update("jax_compilation_cache_max_size", _COMPILE_CACHE_MAX_BYTES)
+  compilation_cache.reset_cache()  # JAX decides on its cache once, at the first compile
 
 
 def _train_group(exp: Experiment, seeds: list[int], resume: bool,

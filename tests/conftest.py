@@ -77,7 +77,8 @@ def cli(compile_cache):
   """``cli(*args, **popen_kw)``: runs ``d4pg-bench ARGS`` in a subprocess (CompletedProcess).
 
   The subprocess compiles with FAST_COMPILE (as XLA_FLAGS) into the module's compilation
-  cache; with ``popen=True`` it returns the running ``Popen`` instead of waiting.
+  cache; with ``popen=True`` it returns the running ``Popen`` instead of waiting; ``unset``
+  names environment variables to leave out, ``extra_env`` adds some.
   """
   flags = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE.items())
   env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": flags,
@@ -85,11 +86,12 @@ def cli(compile_cache):
          "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
          "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0"}
 
-  def run(*args, popen=False, timeout=600):
+  def run(*args, popen=False, timeout=600, unset=(), extra_env=None):
     cmd = [sys.executable, "-m", "harness.cli", *map(str, args)]
+    env_ = {**{k: v for k, v in env.items() if k not in unset}, **(extra_env or {})}
     if popen:
-      return subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE,
+      return subprocess.Popen(cmd, cwd=REPO, env=env_, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
-    return subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
+    return subprocess.run(cmd, cwd=REPO, env=env_, capture_output=True, text=True,
                           timeout=timeout)
   return run

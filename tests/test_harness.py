@@ -174,6 +174,27 @@ def test_minutes_budget_ends_like_a_step_budget(cli, tmp_path):
   assert logs.read_metrics(d / logs.METRICS) == rows
 
 
+def test_compile_cache_is_filled_then_reused(cli, tmp_path):
+  """Without JAX_COMPILATION_CACHE_DIR, --compile-cache receives the run's programs; the same
+  run again loads them (JAX logs each hit under JAX_LOG_COMPILES) and logs the same numbers."""
+  cache = tmp_path / "xla"
+
+  def run(name):
+    proc = cli(*RANDOM_FLAGS, "--env-steps", 2048, "--out", tmp_path / name,
+               "--compile-cache", cache, unset=("JAX_COMPILATION_CACHE_DIR",),
+               extra_env={"JAX_LOG_COMPILES": "1"})
+    assert proc.returncode == 0, proc.stderr
+    return proc.stderr, logs.read_metrics(tmp_path / name / RANDOM_RUN / logs.METRICS)
+
+  hit = "Persistent compilation cache hit"
+  log, first = run("a")
+  assert any(p.name.endswith("-cache") for p in cache.iterdir()) and hit not in log
+  log, second = run("b")
+  assert hit in log
+  keys = ("actor_steps", "eval_return_mean", "train/reward_mean")
+  assert [[r.get(k) for k in keys] for r in second] == [[r.get(k) for k in keys] for r in first]
+
+
 # ---------------------------------------------------------------- bad input
 
 
