@@ -161,6 +161,8 @@ class _Recorder:
   last: tuple[int, float] = (0, 0.0)  # (env steps, Brax walltime) of the previous call
   intervals: list[tuple[int, float]] = dataclasses.field(default_factory=list)
   eval_s: float = 0.0
+  label: str = ""
+  """Prints a progress line per call to stderr under this name ("": silent)."""
 
   def __call__(self, step: int, metrics: dict[str, Any]) -> None:
     walltime = float(metrics.get("training/walltime", 0.0))
@@ -179,6 +181,10 @@ class _Recorder:
       self.intervals.append(interval)
       self.last = (step, walltime)
     self.pending.append(line)
+    if self.label:
+      ret = line.get("eval_return_mean")
+      print(f"[{self.label}] {step} steps  Brax walltime {walltime:.1f} s"
+            + ("" if ret is None else f"  eval {ret:.1f}"), file=sys.stderr, flush=True)
     if len(self.intervals) >= 2 or step == 0:
       self.flush()
     if self.minutes and self.compile_s is not None and \
@@ -228,6 +234,7 @@ def _finite(x) -> float | None:
 
 
 def run(cfg: AnchorConfig) -> pathlib.Path:
+  started = time.perf_counter()
   choose("anchor algorithm", cfg.algo, _ALGOS)
   spec = get_task(cfg.task)
   check_backend(spec, cfg.backend)
@@ -260,9 +267,12 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
   meta = make_meta(cfg.backend)
   logs.write_json_atomic(d / logs.META, meta)
 
-  recorder = _Recorder(d / logs.METRICS, cfg.minutes)
+  recorder = _Recorder(d / logs.METRICS, cfg.minutes, label=f"{variant} {cfg.task}")
   status, error = "finished", ""
   t = time.perf_counter()
+  # Brax compiles inside its first epoch and reports nothing until then: say where time goes.
+  print(f"[{variant} {cfg.task}] start-up done {t - started:.1f} s after the call; Brax now "
+        "compiles and runs its first epoch", file=sys.stderr, flush=True)
   previous = signal.signal(signal.SIGTERM, _raise_interrupt)  # a time limit's kill: keep logs
   try:
     with _shim_device_put_replicated():
