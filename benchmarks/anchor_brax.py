@@ -163,6 +163,8 @@ class _Recorder:
   eval_s: float = 0.0
   label: str = ""
   """Prints a progress line per call to stderr under this name ("": silent)."""
+  updates_per_env_step: float | None = None
+  """Gradient steps per env step of the config (``updates_per_env_step``), for updates/s."""
 
   def __call__(self, step: int, metrics: dict[str, Any]) -> None:
     walltime = float(metrics.get("training/walltime", 0.0))
@@ -201,10 +203,12 @@ class _Recorder:
       if line is self.pending[0] and self.intervals and line["actor_steps"] == self.intervals[0][0]:
         steps, seconds = self.intervals[0]  # the first interval's rate, compile taken out
         line["env_steps_per_s"] = steps / max(seconds - compile_s, 1e-9)
+      rate, k = line["env_steps_per_s"], self.updates_per_env_step
       logs.append_jsonl(self.path, {
           "actor_steps": line["actor_steps"], "learner_steps": None,
           "wall_clock_s": max(0.0, line["brax_walltime_s"] - compile_s),
-          "compile_s": compile_s, **{k: v for k, v in line.items() if k != "actor_steps"}})
+          "compile_s": compile_s, **{k: v for k, v in line.items() if k != "actor_steps"},
+          "updates_per_s": None if rate is None or k is None else rate * k})
     self.pending.clear()
 
   def finish(self) -> None:
@@ -216,6 +220,19 @@ class _Recorder:
 
 def _raise_interrupt(signum, frame):
   raise KeyboardInterrupt(f"signal {signum}")
+
+
+def updates_per_env_step(algo: str, config) -> float:
+  """Brax's gradient steps per env step for a PPO or SAC config (brax 0.14.2's loops).
+
+  SAC: ``grad_updates_per_step`` per step of its ``num_envs`` envs. PPO: per rollout of
+  ``batch_size * num_minibatches`` envs for ``unroll_length`` steps, ``num_updates_per_batch``
+  passes of ``num_minibatches`` minibatches. Action repeat multiplies the env steps.
+  """
+  repeat = config.get("action_repeat", 1)
+  if algo == "sac":
+    return config.grad_updates_per_step / (config.num_envs * repeat)
+  return config.num_updates_per_batch / (config.batch_size * config.unroll_length * repeat)
 
 
 def estimate_compile_s(intervals: list[tuple[int, float]]) -> float:
@@ -267,7 +284,8 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
   meta = make_meta(cfg.backend)
   logs.write_json_atomic(d / logs.META, meta)
 
-  recorder = _Recorder(d / logs.METRICS, cfg.minutes, label=f"{variant} {cfg.task}")
+  recorder = _Recorder(d / logs.METRICS, cfg.minutes, label=f"{variant} {cfg.task}",
+                       updates_per_env_step=updates_per_env_step(cfg.algo, config))
   status, error = "finished", ""
   t = time.perf_counter()
   # Brax compiles inside its first epoch and reports nothing until then: say where time goes.

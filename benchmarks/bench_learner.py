@@ -5,9 +5,11 @@
 2. One learner step split into its parts at each batch size (``--breakdown``): prioritized
    sampling, the N-step gather, the network update, the whole step; and the binary search
    of the sampler rolled (a device loop) against unrolled.
-3. The full training iteration at K parallel envs, split into simulation + acting
-   (``_act``), learning (``_learn``) and everything else (full - act - learn: replay
-   insertion, priority writes, counters, host syncs), at each K and loop batch size.
+3. The full training iteration at K parallel envs, split into acting (``_act``: simulation,
+   the policy, noise, replay insertion), learning (``_learn``: sampling, updates, priority
+   writes) and the rest (full - act - learn), at each K and loop batch size. The parts are
+   timed as programs of their own, so the rest can come out negative (they cost more apart
+   than fused): a bound on the split's resolution, not a share of time.
 
   python -m benchmarks.bench_learner --task cartpole_swingup --backend mjx \
       --batch-sizes 256 512 --num-envs 1024 4096 --out benchmarks/results/learner.json
@@ -139,7 +141,9 @@ def loop_split(task, backend, num_envs, replay_size, iterations, batch=None) -> 
   for name, fn in parts.items():
     compiles[name], times[name], _ = timed(repeat(fn), state, repeats=2)
   steps = iterations * algo.steps_per_iteration
-  other = max(times["full"] - times["act"] - times["learn"], 0.0)
+  # Not clamped: on an H100 the two parts timed apart took 1.06-1.30x the fused iteration,
+  # and a negative share says this split cannot see the rest, where a 0 would hide it.
+  other = times["full"] - times["act"] - times["learn"]
   return {"part": "loop", "task": task, "backend": backend, "num_envs": num_envs,
           "updates_per_iteration": cfg.updates_per_iteration,
           "replay_ratio": cfg.effective_replay_ratio, "batch": cfg.batch_size,

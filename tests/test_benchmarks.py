@@ -24,6 +24,18 @@ def test_estimate_compile_s_by_hand():
   assert anchor_brax.estimate_compile_s([(10, 1.0), (10, 5.0)]) == 0.0  # never negative
 
 
+def test_updates_per_env_step_by_hand():
+  """Playground's CartpoleSwingup configs: SAC does 8 updates per step of 128 envs; PPO 16
+  passes of 32 minibatches per 32 x 1024 envs x 30 steps."""
+  import ml_collections
+  sac = ml_collections.ConfigDict({"grad_updates_per_step": 8, "num_envs": 128,
+                                   "action_repeat": 1})
+  assert anchor_brax.updates_per_env_step("sac", sac) == 8 / 128
+  ppo = ml_collections.ConfigDict({"num_updates_per_batch": 16, "num_minibatches": 32,
+                                   "batch_size": 1024, "unroll_length": 30, "action_repeat": 2})
+  assert anchor_brax.updates_per_env_step("ppo", ppo) == (16 * 32) / (32 * 1024 * 30 * 2)
+
+
 def test_recorder_takes_compilation_out(tmp_path):
   """Brax's walltime includes the first interval's compile; the lines written do not, and the
   first line waits until the second interval shows the steady rate."""
@@ -102,12 +114,15 @@ def test_anchor_logs_are_readable_runs(tmp_path):
       "task": "cartpole_swingup", "backend": "mjx", "seed": 0, "benchmark": "suite",
       "algo_config": {}, "run": {}})
   logs.write_json_atomic(d / logs.META, {"status": "finished", "device": "cpu"})
-  rec = anchor_brax._Recorder(d / logs.METRICS, minutes=0.0)
+  rec = anchor_brax._Recorder(d / logs.METRICS, minutes=0.0, updates_per_env_step=0.5)
   for step, wall, ret in [(0, 0.0, 5.0), (100, 11.0, 50.0), (200, 12.0, 90.0)]:
     rec(step, {"training/walltime": wall, "eval/episode_reward": ret})
   rec.finish()
   (run,) = load_runs([tmp_path])
   assert run.variant == "brax_ppo" and run.task == "cartpole_swingup"
+  # Compile 11 - 100 * 0.01 = 10 s: both intervals run 100 steps/s, so 50 updates/s.
+  np.testing.assert_allclose(run.series("env_steps_per_s"), [100.0, 100.0])
+  np.testing.assert_allclose(run.series("updates_per_s"), [50.0, 50.0])
 
 
 def test_bench_sim_writes_a_row_per_measurement(tmp_path):
