@@ -89,14 +89,21 @@ case $part in
       anchor ppo walker_walk 1.5 180
       anchor sac walker_walk 1.5 180 ;;
   # Session 4 ran s4, s5 and s6 (up to Brax PPO on walker_walk, whose 180 s were all
-  # start-up and compilation). Next: s7 (mjx only, a first call) the mjx ceiling with the
-  # jitted reset, and Brax PPO on walker_walk with room to compile; s8 (carrying warp's
-  # other parts) the rest of the warp ceiling and Brax SAC on walker_walk.
-  s7) sim mjx 200 cartpole_swingup walker_walk cheetah_run humanoid_run
-      anchor ppo walker_walk 1.5 330 ;;
-  s8) sim warp 200 cheetah_run humanoid_run
-      anchor sac walker_walk 1.5 320 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5, s6, s7 or s8)"; exit 2 ;;
+  # start-up and compilation). Next: s7 (mjx only, a first call) issue 4's harder task, Brax
+  # PPO and ours on walker_walk, with room to compile; s8 (carrying warp's other parts) the
+  # rest of the sim ceiling and Brax SAC on walker_walk; s9 the learner at batch 256 / 512
+  # against Brax SAC's updates/s, and the batch-256 loop split.
+  s7) anchor ppo walker_walk 1.5 320
+      train ppo walker_walk 1.5 230 ;;
+  s8) sim warp 130 cheetah_run humanoid_run
+      sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
+      anchor sac walker_walk 1.5 260 ;;
+  s9) timeout 300 python -m benchmarks.bench_learner --batch-sizes 256 512 --breakdown \
+        --loop-batch-sizes 256 --num-envs 1024 4096 --updates 200 --iterations 3 \
+        --out "$out/learner.json" 2> "$out/learner.log"
+      pack
+      anchor sac cartpole_swingup 1.5 220 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5, s6, s7, s8 or s9)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
