@@ -9,7 +9,9 @@
    the policy, noise, replay insertion), learning (``_learn``: sampling, updates, priority
    writes) and the rest (full - act - learn), at each K and loop batch size. The parts are
    timed as programs of their own, so the rest can come out negative (they cost more apart
-   than fused): a bound on the split's resolution, not a share of time.
+   than fused): a bound on the split's resolution, not a share of time. ``--trace`` adds
+   the split that has no such bias: the fused iteration's device time by named scope (sim,
+   policy, insert, sample, gather, update, priorities, other) from one profiler trace.
 
   python -m benchmarks.bench_learner --task cartpole_swingup --backend mjx \
       --batch-sizes 256 512 --num-envs 1024 4096 --out benchmarks/results/learner.json
@@ -27,6 +29,7 @@ import jax.numpy as jnp
 from algorithms.d4pg import replay as replay_lib
 from algorithms.d4pg.variants import build, defaults
 from benchmarks.common import timed, write
+from benchmarks.trace_split import trace_split
 from tasks import get_task, make_env
 
 
@@ -128,6 +131,24 @@ def breakdown(task, backend, batch, updates, replay_size) -> dict:
   return row
 
 
+LOOP_SCOPES = ("sim", "policy", "insert", "sample", "gather", "update", "priorities")
+"""The named scopes of a D4PG iteration (tasks/env.py, algorithms/d4pg/learner.py)."""
+
+
+def loop_trace(task, backend, num_envs, replay_size, iterations, batch=None) -> dict:
+  """The fused iteration's device time by scope, from one profiler trace (trace_split)."""
+  overrides = {} if batch is None else {"batch_size": batch}
+  algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size,
+                                   **overrides)
+  run = lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: algo.train_iteration(s)[0], s)
+  split = trace_split(run, state, LOOP_SCOPES)
+  return {"part": "loop_trace", "task": task, "backend": backend, "num_envs": num_envs,
+          "batch": cfg.batch_size, "replay_ratio": cfg.effective_replay_ratio,
+          "env_steps_per_s": round(iterations * algo.steps_per_iteration / split["wall_s"]),
+          "busy_fraction": round(split["busy_fraction"], 3),
+          **{f"{k or 'unscoped'}_fraction": round(v, 4) for k, v in split["fractions"].items()}}
+
+
 def loop_split(task, backend, num_envs, replay_size, iterations, batch=None) -> dict:
   overrides = {} if batch is None else {"batch_size": batch}
   algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size,
@@ -167,6 +188,8 @@ def main(argv=None) -> int:
   p.add_argument("--loop-batch-sizes", nargs="+", type=int, default=[None],
                  help="learner batch sizes of the loop split (default: the task's)")
   p.add_argument("--skip-loop", action="store_true")
+  p.add_argument("--trace", action="store_true",
+                 help="also split each loop by named scope from a profiler trace")
   p.add_argument("--breakdown", action="store_true",
                  help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
@@ -188,9 +211,11 @@ def main(argv=None) -> int:
   if not a.skip_loop:
     for batch in a.loop_batch_sizes:
       for k in a.num_envs:
-        rows.append(loop_split(a.task, a.backend, k, a.replay_size, a.iterations, batch))
-        print(rows[-1], file=sys.stderr, flush=True)
-        save(echo=False)
+        parts = [loop_split] + ([loop_trace] if a.trace else [])
+        for part in parts:
+          rows.append(part(a.task, a.backend, k, a.replay_size, a.iterations, batch))
+          print(rows[-1], file=sys.stderr, flush=True)
+          save(echo=False)
   save()
   return 0
 

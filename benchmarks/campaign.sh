@@ -92,15 +92,15 @@ case $part in
   # start-up and compilation). Next: s7 (mjx only, a first call) issue 4's harder task, Brax
   # PPO and ours on walker_walk, with room to compile; s8 (carrying warp's other parts) the
   # rest of the sim ceiling and Brax SAC on walker_walk; s9 the learner at batch 256 / 512
-  # against Brax SAC's updates/s, and the batch-256 loop split.
+  # against Brax SAC's updates/s, and the loop split, timed and traced (--trace).
   s7) anchor ppo walker_walk 1.5 320
       train ppo walker_walk 1.5 230 ;;
   s8) sim warp 130 cheetah_run humanoid_run
       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
       anchor sac walker_walk 1.5 260 ;;
-  s9) timeout 300 python -m benchmarks.bench_learner --batch-sizes 256 512 --breakdown \
-        --loop-batch-sizes 256 --num-envs 1024 4096 --updates 200 --iterations 3 \
-        --out "$out/learner.json" 2> "$out/learner.log"
+  s9) timeout 330 python -m benchmarks.bench_learner --batch-sizes 256 512 \
+        --loop-batch-sizes 4096 256 --num-envs 4096 1024 --updates 200 --iterations 3 \
+        --trace --out "$out/learner.json" 2> "$out/learner.log"
       pack
       anchor sac cartpole_swingup 1.5 220 ;;
   *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5, s6, s7, s8 or s9)"; exit 2 ;;

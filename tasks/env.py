@@ -98,6 +98,11 @@ class BatchedEnv:
                     episode_return=jnp.zeros(num_envs, jnp.float32), key=key)
 
   def step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
+    # The scope names this work in profiles (benchmarks/trace_split.py); no numeric effect.
+    with jax.named_scope("sim"):
+      return self._step(state, action)
+
+  def _step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
     action = jnp.clip(action, -1.0, 1.0)
     physics = jax.vmap(self._step_one)(state.physics, action)
     reward = physics.reward.astype(jnp.float32)

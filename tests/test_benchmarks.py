@@ -1,5 +1,5 @@
 """Tests of the benchmark tools that need no GPU: the Brax anchor's bookkeeping, bench-sim's
-rows."""
+rows, and the trace-based split of a program's device time by named scope."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks import anchor_brax, bench_sim
+from benchmarks import anchor_brax, bench_sim, trace_split
 from harness import logs
 from reports.runs import load_runs
 
@@ -133,3 +133,57 @@ def test_bench_sim_writes_a_row_per_measurement(tmp_path):
   assert row["batch"] == 4 and row["steps"] == 3
   assert row["env_steps_per_s"] == pytest.approx(4 * 3 / row["run_s"], rel=0.05)  # run_s rounded
   assert min(row["setup_s"], row["compile_s"], row["run_s"]) > 0
+
+
+_HLO = """HloModule jit_step, entry_computation_layout={(f32[4]{0})->f32[4]{0}}
+
+%body (p: f32[4]) -> f32[4] {
+  %sin.1 = f32[4]{0} sine(%p), metadata={op_name="jit(step)/while/body/sim/physics/sin"}
+  ROOT %mul.2 = f32[4]{0} multiply(%sin.1, %sin.1), metadata={op_name="jit(step)/update/mul"}
+}
+
+ENTRY %main (x: f32[4]) -> f32[4] {
+  %copy.3 = f32[4]{0} copy(%x)
+  %add.4 = f32[4]{0} add(%copy.3, %copy.3), metadata={op_name="jit(step)/add"}
+  ROOT %fusion.5 = f32[4]{0} fusion(%add.4), kind=kLoop, metadata={op_name="jit(step)/sim/update/x"}
+}
+"""
+
+
+def test_op_scopes_take_the_outermost_scope_asked_for():
+  module, scopes = trace_split.op_scopes(_HLO, ("sim", "update"))
+  assert module == "jit_step"
+  # copy.3 has no op_name (XLA's own), so it is absent and counts as UNNAMED.
+  assert scopes == {"sin.1": "sim", "mul.2": "update", "add.4": "", "fusion.5": "sim"}
+  with pytest.raises(ValueError, match="HloModule"):
+    trace_split.op_scopes("not hlo", ("sim",))
+
+
+def test_device_time_prefers_the_device_timeline():
+  _, scopes = trace_split.op_scopes(_HLO, ("sim", "update"))
+  ev = lambda pid, op, dur, module="jit_step": {
+      "ph": "X", "pid": pid, "dur": dur, "args": {"hlo_module": module, "hlo_op": op}}
+  host = [ev(1, "sin.1", 50.0), ev(1, "mul.2", 50.0)]
+  device = [ev(2, "sin.1", 3.0), ev(2, "mul.2", 5.0), ev(2, "copy.3", 2.0),
+            ev(2, "add.4", 1.0), ev(2, "sin.1", 7.0, module="jit_other")]
+  named = {"ph": "M", "pid": 2, "name": "process_name", "args": {"name": "/device:GPU:0"}}
+  by_scope = trace_split.device_time_by_scope(host + device + [named], "jit_step", scopes)
+  assert by_scope == pytest.approx({"sim": 3e-6, "update": 5e-6, trace_split.UNNAMED: 2e-6,
+                                    "": 1e-6})
+  # No device timeline (a CPU trace): the host's events are the ones that ran the ops.
+  assert trace_split.device_time_by_scope(host, "jit_step", scopes) == pytest.approx(
+      {"sim": 50e-6, "update": 50e-6})
+
+
+def test_trace_split_of_a_real_program():
+  def step(x):
+    with jax.named_scope("sim"):
+      x = jnp.sin(x) @ x
+    with jax.named_scope("update"):
+      for _ in range(3):
+        x = jnp.tanh(x) @ x.T
+    return x
+  split = trace_split.trace_split(step, jnp.eye(128), ("sim", "update"), repeats=2)
+  assert {"sim", "update"} <= set(split["fractions"])
+  assert sum(split["fractions"].values()) == pytest.approx(1.0)
+  assert split["device_s"] > 0 and split["wall_s"] > 0

@@ -144,8 +144,9 @@ class D4PG(sharding.Sharded):
     def step(carry, key):
       env_state, noise = carry
       obs = env_state.obs
-      noise = self._next_noise(noise, key)
-      action = jnp.clip(self.policy(state.behaviour, obs) + noise, -1.0, 1.0)
+      with jax.named_scope("policy"):  # scopes name the loop's parts in profiles
+        noise = self._next_noise(noise, key)
+        action = jnp.clip(self.policy(state.behaviour, obs) + noise, -1.0, 1.0)
       env_state, result = self.env.step(env_state, action)
       # OU noise restarts with each episode; Gaussian noise has no memory anyway.
       noise = noise * (1.0 - result.done)[:, None]
@@ -161,7 +162,8 @@ class D4PG(sharding.Sharded):
       return env_state, (noise, out)
 
     env_state, (noise, (stored, results)) = self.shards.run_envs(state.env_state, unroll)
-    replay = replay_lib.insert(state.replay, *stored)
+    with jax.named_scope("insert"):
+      replay = replay_lib.insert(state.replay, *stored)
     state = state.replace(env_state=env_state, noise=noise, replay=replay, key=key,
                           actor_steps=state.actor_steps + self.steps_per_iteration)
     return state, episodes.episode_metrics(results.done, results.episode_return,
@@ -192,12 +194,16 @@ class D4PG(sharding.Sharded):
     c, shards = self.config, self.shards
     k_sample, k_loss = jax.random.split(key)
     alpha = c.priority_exponent if c.prioritized else 0.0
-    idx, weights = replay_lib.sample_indices(
-        state.replay, shards.fold_in(k_sample), shards.local(c.batch_size), c.n_step, alpha,
-        c.importance_exponent if c.prioritized else 0.0, shards.axis_name)
-    batch = replay_lib.gather(state.replay, idx, c.n_step, c.discount)
-    state, priority, metrics = self._update(state, batch, weights, shards.fold_in(k_loss))
-    replay = replay_lib.update_priorities(state.replay, idx, priority, shards.axis_name)
+    with jax.named_scope("sample"):
+      idx, weights = replay_lib.sample_indices(
+          state.replay, shards.fold_in(k_sample), shards.local(c.batch_size), c.n_step, alpha,
+          c.importance_exponent if c.prioritized else 0.0, shards.axis_name)
+    with jax.named_scope("gather"):
+      batch = replay_lib.gather(state.replay, idx, c.n_step, c.discount)
+    with jax.named_scope("update"):
+      state, priority, metrics = self._update(state, batch, weights, shards.fold_in(k_loss))
+    with jax.named_scope("priorities"):
+      replay = replay_lib.update_priorities(state.replay, idx, priority, shards.axis_name)
     metrics = {**metrics, "priority_mean": shards.mean(priority.mean()),
                "importance_weight_min": shards.min(weights.min())}
     return state.replace(replay=replay), metrics
