@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.util
 import json
 import math
 import pathlib
@@ -111,7 +112,10 @@ def _use_compile_cache(run: RunConfig) -> None:
     print(f"d4pg-bench: compilation cache off ({e})", file=sys.stderr)
     return
   jax.config.update("jax_compilation_cache_dir", str(path))
-  jax.config.update("jax_compilation_cache_max_size", _COMPILE_CACHE_MAX_BYTES)
+  # JAX keeps a size limit only with filelock (a dependency); without it, every cache read
+  # would fail with a warning, so an environment that lacks it gets no limit instead.
+  if importlib.util.find_spec("filelock") is not None:
+    jax.config.update("jax_compilation_cache_max_size", _COMPILE_CACHE_MAX_BYTES)
   compilation_cache.reset_cache()  # JAX decides on its cache once, at the first compile
 
 
