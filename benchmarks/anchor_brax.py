@@ -203,12 +203,12 @@ class _Recorder:
       if line is self.pending[0] and self.intervals and line["actor_steps"] == self.intervals[0][0]:
         steps, seconds = self.intervals[0]  # the first interval's rate, compile taken out
         line["env_steps_per_s"] = steps / max(seconds - compile_s, 1e-9)
-      rate, k = line["env_steps_per_s"], self.updates_per_env_step
+      rate, per_step = line["env_steps_per_s"], self.updates_per_env_step
       logs.append_jsonl(self.path, {
           "actor_steps": line["actor_steps"], "learner_steps": None,
           "wall_clock_s": max(0.0, line["brax_walltime_s"] - compile_s),
           "compile_s": compile_s, **{k: v for k, v in line.items() if k != "actor_steps"},
-          "updates_per_s": None if rate is None or k is None else rate * k})
+          "updates_per_s": None if rate is None or per_step is None else rate * per_step})
     self.pending.clear()
 
   def finish(self) -> None:

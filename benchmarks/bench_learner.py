@@ -135,37 +135,39 @@ LOOP_SCOPES = ("sim", "policy", "insert", "sample", "gather", "update", "priorit
 """The named scopes of a D4PG iteration (tasks/env.py, algorithms/d4pg/learner.py)."""
 
 
-def loop_trace(task, backend, num_envs, replay_size, iterations, batch=None) -> dict:
-  """The fused iteration's device time by scope, from one profiler trace (trace_split)."""
+def loop_agent(task, backend, num_envs, replay_size, batch=None):
+  """(agent, config, full-table state) of the loop measurements; batch None: the task's."""
   overrides = {} if batch is None else {"batch_size": batch}
-  algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size,
-                                   **overrides)
-  run = lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: algo.train_iteration(s)[0], s)
-  split = trace_split(run, state, LOOP_SCOPES)
-  return {"part": "loop_trace", "task": task, "backend": backend, "num_envs": num_envs,
+  return _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size, **overrides)
+
+
+def _repeat(fn, iterations):
+  """``state -> state`` after ``iterations`` calls of ``fn(state) -> (state, metrics)``."""
+  return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
+
+
+def loop_trace(task, backend, agent, iterations) -> dict:
+  """The fused iteration's device time by scope, from one profiler trace (trace_split)."""
+  algo, cfg, state = agent
+  split = trace_split(_repeat(algo.train_iteration, iterations), state, LOOP_SCOPES)
+  return {"part": "loop_trace", "task": task, "backend": backend, "num_envs": cfg.num_envs,
           "batch": cfg.batch_size, "replay_ratio": cfg.effective_replay_ratio,
           "env_steps_per_s": round(iterations * algo.steps_per_iteration / split["wall_s"]),
           "busy_fraction": round(split["busy_fraction"], 3),
           **{f"{k or 'unscoped'}_fraction": round(v, 4) for k, v in split["fractions"].items()}}
 
 
-def loop_split(task, backend, num_envs, replay_size, iterations, batch=None) -> dict:
-  overrides = {} if batch is None else {"batch_size": batch}
-  algo, cfg, state = _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size,
-                                   **overrides)
-
-  def repeat(fn):
-    return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
-
+def loop_split(task, backend, agent, iterations) -> dict:
+  algo, cfg, state = agent
   parts = {"full": algo.train_iteration, "act": algo._act, "learn": algo._learn}
   times, compiles = {}, {}
   for name, fn in parts.items():
-    compiles[name], times[name], _ = timed(repeat(fn), state, repeats=2)
+    compiles[name], times[name], _ = timed(_repeat(fn, iterations), state, repeats=2)
   steps = iterations * algo.steps_per_iteration
   # Not clamped: on an H100 the two parts timed apart took 1.06-1.30x the fused iteration,
   # and a negative share says this split cannot see the rest, where a 0 would hide it.
   other = times["full"] - times["act"] - times["learn"]
-  return {"part": "loop", "task": task, "backend": backend, "num_envs": num_envs,
+  return {"part": "loop", "task": task, "backend": backend, "num_envs": cfg.num_envs,
           "updates_per_iteration": cfg.updates_per_iteration,
           "replay_ratio": cfg.effective_replay_ratio, "batch": cfg.batch_size,
           "env_steps_per_s": round(steps / times["full"]),
@@ -211,9 +213,10 @@ def main(argv=None) -> int:
   if not a.skip_loop:
     for batch in a.loop_batch_sizes:
       for k in a.num_envs:
-        parts = [loop_split] + ([loop_trace] if a.trace else [])
-        for part in parts:
-          rows.append(part(a.task, a.backend, k, a.replay_size, a.iterations, batch))
+        # One full table for both parts; the trace, last, donates it.
+        agent = loop_agent(a.task, a.backend, k, a.replay_size, batch)
+        for part in [loop_split] + ([loop_trace] if a.trace else []):
+          rows.append(part(a.task, a.backend, agent, a.iterations))
           print(rows[-1], file=sys.stderr, flush=True)
           save(echo=False)
   save()
