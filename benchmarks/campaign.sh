@@ -29,6 +29,8 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
     "${@:6}" > "$out/${name}_$2.log" 2>&1
   pack
 }
+# The variant d4pg_b4096_lr3e-4 of sweeps/suite.toml, as overrides (also for D3PG and ablations).
+B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend mjx \
     --minutes "$3" --out $runs --benchmark suite > "$out/brax_$1_$2.log" 2>&1
@@ -98,12 +100,30 @@ case $part in
   s8) sim warp 130 cheetah_run humanoid_run
       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
       anchor sac walker_walk 1.5 260 ;;
+  # s9's loop is at batch 4096 only: s4's two batch-256 cells (512 and 128 updates of 256 per
+  # iteration) did not finish in what was left of its 200 s.
   s9) timeout 330 python -m benchmarks.bench_learner --batch-sizes 256 512 \
-        --loop-batch-sizes 4096 256 --num-envs 4096 1024 --updates 200 --iterations 3 \
+        --loop-batch-sizes 4096 --num-envs 4096 1024 --updates 200 --iterations 3 \
         --trace --out "$out/learner.json" 2> "$out/learner.log"
       pack
       anchor sac cartpole_swingup 1.5 220 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3, s4, s5, s6, s7, s8 or s9)"; exit 2 ;;
+  # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
+  # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
+  # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
+  # there); s13: humanoid_run (101 atoms); s14: PPO on s10's tasks.
+  s10) train d4pg cheetah_run 1.5 190 d4pg_b4096_lr3e-4 "${B4096[@]}"
+       train d4pg finger_turn_hard 1.5 180 d4pg_b4096_lr3e-4 "${B4096[@]}"
+       train d4pg acrobot_swingup 1.5 180 d4pg_b4096_lr3e-4 "${B4096[@]}" ;;
+  s11|s12) task=$([ "$part" = s11 ] && echo walker_walk || echo cartpole_swingup)
+       train d3pg "$task" 1.5 180 d3pg_b4096_lr3e-4 "${B4096[@]}"
+       train d4pg "$task" 1.5 180 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1
+       train d4pg "$task" 1.5 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" --no-prioritized ;;
+  s13) train d4pg humanoid_run 1.5 300 d4pg_b4096_lr3e-4 "${B4096[@]}"
+       train ppo humanoid_run 1.5 250 ;;
+  s14) train ppo cheetah_run 1.5 180
+       train ppo finger_turn_hard 1.5 180
+       train ppo acrobot_swingup 1.5 180 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s14)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
