@@ -149,9 +149,13 @@ def _repeat(fn, iterations):
 def loop_trace(task, backend, agent, iterations) -> dict:
   """The fused iteration's device time by scope, from one profiler trace (trace_split)."""
   algo, cfg, state = agent
-  split = trace_split(_repeat(algo.train_iteration, iterations), state, LOOP_SCOPES)
-  return {"part": "loop_trace", "task": task, "backend": backend, "num_envs": cfg.num_envs,
-          "batch": cfg.batch_size, "replay_ratio": cfg.effective_replay_ratio,
+  row = {"part": "loop_trace", "task": task, "backend": backend, "num_envs": cfg.num_envs,
+         "batch": cfg.batch_size, "replay_ratio": cfg.effective_replay_ratio}
+  try:
+    split = trace_split(_repeat(algo.train_iteration, iterations), state, LOOP_SCOPES)
+  except Exception as e:  # noqa: BLE001 - a device whose profiler gives no usable trace
+    return {**row, "error": f"{type(e).__name__}: {e}"}  # must not cost the cells to come
+  return {**row,
           "env_steps_per_s": round(iterations * algo.steps_per_iteration / split["wall_s"]),
           "busy_fraction": round(split["busy_fraction"], 3),
           **{f"{k or 'unscoped'}_fraction": round(v, 4) for k, v in split["fractions"].items()}}

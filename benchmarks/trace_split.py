@@ -74,6 +74,14 @@ def _trace_events(directory: pathlib.Path) -> list[dict]:
   return data["traceEvents"] if isinstance(data, dict) else data
 
 
+def _describe(events: list[dict]) -> str:
+  """What a trace holds instead, for the error that says it held nothing usable."""
+  timed = [e for e in events if e.get("ph") == "X"]
+  keys = collections.Counter(k for e in timed for k in (e.get("args") or {}))
+  return (f"{len(timed)} timed events; their most common args: "
+          f"{', '.join(k for k, _ in keys.most_common(8)) or 'none'}")
+
+
 def trace_split(fn: Callable[[Any], Any], state: Any, scopes: Sequence[str],
                 repeats: int = 3) -> dict[str, Any]:
   """Compiles ``state -> fn(state)`` (same structure) with the state donated, as the harness
@@ -96,9 +104,10 @@ def trace_split(fn: Callable[[Any], Any], state: Any, scopes: Sequence[str],
       wall_s = (time.perf_counter() - t) / repeats
     finally:
       jax.profiler.stop_trace()
-    seconds = device_time_by_scope(_trace_events(pathlib.Path(d)), module, scope_of)
+    events = _trace_events(pathlib.Path(d))
+  seconds = device_time_by_scope(events, module, scope_of)
   device_s = sum(seconds.values()) / repeats
   if device_s <= 0:
-    raise RuntimeError(f"the trace has no device events of {module}")
+    raise RuntimeError(f"the trace has no device events of {module}; {_describe(events)}")
   return {"wall_s": wall_s, "device_s": device_s, "busy_fraction": device_s / wall_s,
           "fractions": {k: v / repeats / device_s for k, v in sorted(seconds.items())}}

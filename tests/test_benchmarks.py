@@ -175,6 +175,14 @@ def test_device_time_prefers_the_device_timeline():
       {"sim": 50e-6, "update": 50e-6})
 
 
+def test_an_unusable_trace_says_what_it_holds():
+  events = [{"ph": "X", "dur": 1.0, "args": {"name": "k", "correlation_id": 3}},
+            {"ph": "X", "dur": 2.0, "args": {"name": "m"}}, {"ph": "M", "args": {"x": 1}}]
+  assert trace_split._describe(events) == (
+      "2 timed events; their most common args: name, correlation_id")
+  assert trace_split._describe([]) == "0 timed events; their most common args: none"
+
+
 def test_trace_split_of_a_real_program():
   def step(x):
     with jax.named_scope("sim"):
