@@ -107,6 +107,12 @@ case $part in
         --trace --out "$out/learner.json" 2> "$out/learner.log"
       pack
       anchor sac cartpole_swingup 1.5 220 ;;
+  # s9 for a short slot: one loop cell (K = 4096), and Brax SAC only long enough for its rate.
+  s9s) timeout 220 python -m benchmarks.bench_learner --batch-sizes 256 512 \
+        --loop-batch-sizes 4096 --num-envs 4096 --updates 200 --iterations 3 \
+        --trace --out "$out/learner.json" 2> "$out/learner.log"
+      pack
+      anchor sac cartpole_swingup 0.75 170 ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -123,7 +129,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s14)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s14, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
