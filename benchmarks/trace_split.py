@@ -30,6 +30,12 @@ import jax
 UNNAMED = "xla"
 """The scope of instructions that carry no op_name: what XLA inserted itself."""
 
+_NO_GRAPHS = {"xla_gpu_enable_command_buffer": ""}
+"""XLA on a GPU replays runs of kernels as CUDA graphs ("command buffers"), and a traced
+kernel of a graph names the graph (``hlo_op`` "command_buffer_1"), not its instruction (seen on
+an H100 with jax 0.11.2). Compiled without graphs, each kernel names its instruction. Kernel
+times are the same either way; launches are not, so ``busy_fraction`` is this compile's."""
+
 _INSTRUCTION = re.compile(r'^\s*(?:ROOT )?%(\S+) = [^\n]*?op_name="([^"]*)"', re.M)
 
 
@@ -91,7 +97,8 @@ def trace_split(fn: Callable[[Any], Any], state: Any, scopes: Sequence[str],
   Fractions are of the device time: "" is every other scope, ``UNNAMED`` what XLA added
   with no scope (copies, layout changes).
   """
-  compiled = jax.jit(fn, donate_argnums=0).lower(state).compile()
+  lowered = jax.jit(fn, donate_argnums=0).lower(state)
+  compiled = lowered.compile(_NO_GRAPHS if jax.default_backend() == "gpu" else None)
   module, scope_of = op_scopes(compiled.as_text(), scopes)
   state = jax.block_until_ready(compiled(state))  # warm-up, outside the trace
   with tempfile.TemporaryDirectory() as d:
