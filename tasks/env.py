@@ -144,10 +144,25 @@ class BatchedEnv:
 def _playground(spec: TaskSpec, impl: str):
   if spec.factory:
     module, function = spec.factory.split(":")
-    return getattr(importlib.import_module(module), function)(impl=impl)
-  from mujoco_playground import dm_control_suite
-  # Playground's default impl is warp: always name it. Its own time limit is not used here.
-  env = dm_control_suite.load(spec.source_name, config_overrides={"impl": impl})
+    env = getattr(importlib.import_module(module), function)(impl=impl)
+  else:
+    from mujoco_playground import dm_control_suite
+    # Playground's default impl is warp: always name it. Its own time limit is not used here.
+    env = dm_control_suite.load(spec.source_name, config_overrides={"impl": impl})
+  return _without_overflow_prints(env) if impl == "warp" else env
+
+
+def _without_overflow_prints(env):
+  """Turns off MuJoCo Warp's overflow printfs (``opt.warn_overflow = 0``).
+
+  Playground caps the solver at a few iterations on purpose (cheetah_run: 4), and MuJoCo Warp
+  then prints a line from every world at every step that reaches the cap: thousands of lines
+  per step on a GPU, which flood the logs and slow the step. The physics is unchanged.
+  """
+  m = getattr(env, "_mjx_model", None)
+  if m is None or not hasattr(m.opt._impl, "warn_overflow"):
+    return env
+  env._mjx_model = m.replace(opt=m.opt.replace(_impl=m.opt._impl.replace(warn_overflow=0)))
   return env
 
 

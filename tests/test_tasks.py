@@ -85,6 +85,15 @@ def test_warp_smoke(fast_compile):
   assert spec.state_size == state_size(spec, "warp")
 
 
+def test_warp_overflow_prints_are_off():
+  """Playground caps the solver's iterations; Warp must not print from every world that
+  reaches the cap. MJX's own (jax) option has no such switch and is left as it is."""
+  warp_env(tasks.get_task("cartpole_swingup"))  # skips where Warp cannot run
+  spec = tasks.get_task("cheetah_run")
+  assert tasks.env._playground(spec, "warp")._mjx_model.opt._impl.warn_overflow == 0
+  assert not hasattr(tasks.env._playground(spec, "jax")._mjx_model.opt._impl, "warn_overflow")
+
+
 @pytest.fixture(scope="module")
 def hopper_rollout(fast_compile):
   """Brax hopper, zero actions, 300 steps: it falls (terminates) well before that."""
