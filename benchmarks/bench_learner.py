@@ -2,6 +2,9 @@
 
 1. Learner updates/s at each batch size with prioritized replay on and off, on a full
    replay table (R = 1e6, 51 atoms, default networks): U updates in one jitted scan.
+   ``--trace`` adds the scan's device time by scope (sample, gather, update, priorities) and
+   how busy the device was: an update launch-bound on small kernels leaves it idle between
+   them.
 2. One learner step split into its parts at each batch size (``--breakdown``): prioritized
    sampling, the N-step gather, the network update, the whole step; and the binary search
    of the sampler rolled (a device loop) against unrolled.
@@ -56,7 +59,14 @@ def _filled_agent(task, backend, **overrides):
   return algo, cfg, _filled(algo, jax.random.PRNGKey(0))
 
 
-def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs) -> dict:
+LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
+"""The named scopes of one learner step (algorithms/d4pg/learner.py)."""
+
+
+def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs,
+                 trace=False) -> list[dict]:
+  """The learner's updates/s; with ``trace``, also a row of its device time by scope and
+  ``busy_fraction`` (under 1: the device waits between kernels, i.e. launch-bound)."""
   algo, cfg, state = _filled_agent(task, backend, batch_size=batch, prioritized=prioritized,
                                    replay_size=replay_size, num_envs=num_envs)
 
@@ -64,10 +74,16 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
     return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]
 
   compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1))
-  return {"part": "learner", "task": task, "batch": batch, "prioritized": prioritized,
-          "replay_size": replay_size, "num_atoms": cfg.num_atoms, "updates": updates,
-          "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
-          "samples_per_s": round(updates * batch / run_s)}
+  row = {"part": "learner", "task": task, "batch": batch, "prioritized": prioritized,
+         "replay_size": replay_size, "num_atoms": cfg.num_atoms, "updates": updates}
+  rows = [{**row, "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
+           "samples_per_s": round(updates * batch / run_s)}]
+  if trace:
+    key = jax.random.PRNGKey(2)
+    rows.append(_traced({**row, "part": "learner_trace"},
+                         lambda s: learn(s, key), state, LEARNER_SCOPES,
+                         lambda wall_s: {"updates_per_s": round(updates / wall_s, 1)}))
+  return rows
 
 
 def breakdown(task, backend, batch, updates, replay_size) -> dict:
@@ -146,19 +162,26 @@ def _repeat(fn, iterations):
   return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
 
 
+def _traced(row, fn, state, scopes, rate) -> dict:
+  """``row`` with ``rate(wall_s)``, ``busy_fraction`` and each scope's share of the device
+  time of ``fn(state)`` (trace_split), or with the error of a trace that failed: a device
+  whose profiler gives no usable trace must not cost the measurements still to come."""
+  try:
+    split = trace_split(fn, state, scopes)
+  except Exception as e:  # noqa: BLE001 - recorded in the row
+    return {**row, "error": f"{type(e).__name__}: {e}"}
+  return {**row, **rate(split["wall_s"]), "busy_fraction": round(split["busy_fraction"], 3),
+          **{f"{k or 'unscoped'}_fraction": round(v, 4) for k, v in split["fractions"].items()}}
+
+
 def loop_trace(task, backend, agent, iterations) -> dict:
   """The fused iteration's device time by scope, from one profiler trace (trace_split)."""
   algo, cfg, state = agent
   row = {"part": "loop_trace", "task": task, "backend": backend, "num_envs": cfg.num_envs,
          "batch": cfg.batch_size, "replay_ratio": cfg.effective_replay_ratio}
-  try:
-    split = trace_split(_repeat(algo.train_iteration, iterations), state, LOOP_SCOPES)
-  except Exception as e:  # noqa: BLE001 - a device whose profiler gives no usable trace
-    return {**row, "error": f"{type(e).__name__}: {e}"}  # must not cost the cells to come
-  return {**row,
-          "env_steps_per_s": round(iterations * algo.steps_per_iteration / split["wall_s"]),
-          "busy_fraction": round(split["busy_fraction"], 3),
-          **{f"{k or 'unscoped'}_fraction": round(v, 4) for k, v in split["fractions"].items()}}
+  steps = iterations * algo.steps_per_iteration
+  return _traced(row, _repeat(algo.train_iteration, iterations), state, LOOP_SCOPES,
+                 lambda wall_s: {"env_steps_per_s": round(steps / wall_s)})
 
 
 def loop_split(task, backend, agent, iterations) -> dict:
@@ -195,7 +218,8 @@ def main(argv=None) -> int:
                  help="learner batch sizes of the loop split (default: the task's)")
   p.add_argument("--skip-loop", action="store_true")
   p.add_argument("--trace", action="store_true",
-                 help="also split each loop by named scope from a profiler trace")
+                 help="also split each learner and loop measurement by named scope, from a "
+                      "profiler trace")
   p.add_argument("--breakdown", action="store_true",
                  help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
@@ -205,9 +229,10 @@ def main(argv=None) -> int:
   save = lambda echo=True: write(a.out, "bench-learner", rows, command, echo)
   for batch in a.batch_sizes:
     for prioritized in (True, False):
-      rows.append(learner_rate(a.task, a.backend, batch, prioritized, a.updates,
-                               a.replay_size, 1024))
-      print(rows[-1], file=sys.stderr, flush=True)
+      for row in learner_rate(a.task, a.backend, batch, prioritized, a.updates,
+                              a.replay_size, 1024, trace=a.trace):
+        rows.append(row)
+        print(row, file=sys.stderr, flush=True)
       save(echo=False)
   if a.breakdown:
     for batch in a.batch_sizes:
