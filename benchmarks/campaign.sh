@@ -95,6 +95,8 @@ case $part in
   # PPO and ours on walker_walk, with room to compile; s8 (carrying warp's other parts) the
   # rest of the sim ceiling and Brax SAC on walker_walk; s9 the learner at batch 256 / 512
   # against Brax SAC's updates/s, and the loop split, timed and traced (--trace).
+  # Session 5 got one short call: s9s. Next: s7, s8, then s9 again (its traces now compile
+  # without CUDA graphs, and the learner is traced too), then s10-s14.
   s7) anchor ppo walker_walk 1.5 320
       train ppo walker_walk 1.5 230 ;;
   s8) sim warp 130 cheetah_run humanoid_run
