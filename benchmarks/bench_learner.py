@@ -28,9 +28,11 @@ import sys
 
 import jax
 import jax.numpy as jnp
+import optax
 
 from algorithms.d4pg import replay as replay_lib
-from algorithms.d4pg.variants import build, defaults
+from algorithms.d4pg.learner import D4PG
+from algorithms.d4pg.variants import defaults
 from benchmarks.common import timed, write
 from benchmarks.trace_split import trace_split
 from tasks import get_task, make_env
@@ -50,13 +52,34 @@ def _filled(algo, key):
   return state.replace(replay=full)
 
 
-def _filled_agent(task, backend, **overrides):
+def _filled_agent(task, backend, agent=D4PG, **overrides):
   """(agent, its config, a state with a full table): D4PG's defaults for ``task`` with
-  ``overrides``."""
+  ``overrides``, built as ``agent`` (the learner or a candidate's subclass)."""
   spec = get_task(task)
   cfg = dataclasses.replace(defaults("d4pg", spec), **overrides)
-  algo = build(make_env(spec, backend), cfg)
+  algo = agent(make_env(spec, backend), cfg)
   return algo, cfg, _filled(algo, jax.random.PRNGKey(0))
+
+
+@dataclasses.dataclass(frozen=True)
+class _FlatAdam(D4PG):
+  """Each network's clip and Adam over its parameters raveled into one vector
+  (``optax.flatten``): the same maths in a few kernels, not a few per parameter array."""
+
+  def _optimizers(self):
+    return tuple(optax.flatten(o) for o in super()._optimizers())
+
+
+CANDIDATES = {
+    "default": (D4PG, {}),
+    "flat_adam": (_FlatAdam, {}),
+    "no_clip": (D4PG, {"max_grad_norm": None}),
+    "target_every_step": (D4PG, {"t_target": 1}),
+}
+"""Ways to launch fewer kernels per update, timed against the learner as it is (issue 3):
+(agent class, config overrides). ``no_clip`` and ``target_every_step`` change the maths;
+they measure what the clip and the periodic target copy cost, as bounds on what fusing them
+could save."""
 
 
 LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
@@ -64,25 +87,30 @@ LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
 
 
 def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs,
-                 trace=False) -> list[dict]:
-  """The learner's updates/s; with ``trace``, also a row of its device time by scope and
-  ``busy_fraction`` (under 1: the device waits between kernels, i.e. launch-bound)."""
-  algo, cfg, state = _filled_agent(task, backend, batch_size=batch, prioritized=prioritized,
-                                   replay_size=replay_size, num_envs=num_envs)
+                 trace=False, candidate="default") -> list[dict]:
+  """The learner's updates/s; with ``trace``, also a row of its device time and kernels by
+  scope and ``busy_fraction`` (under 1: the device waits between kernels, i.e.
+  launch-bound). ``candidate`` is one of ``CANDIDATES``."""
+  agent, overrides = CANDIDATES[candidate]
+  algo, cfg, state = _filled_agent(
+      task, backend, agent, **{"batch_size": batch, "prioritized": prioritized,
+                               "replay_size": replay_size, "num_envs": num_envs, **overrides})
 
   def learn(state, key):
     return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]
 
   compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1))
-  row = {"part": "learner", "task": task, "batch": batch, "prioritized": prioritized,
-         "replay_size": replay_size, "num_atoms": cfg.num_atoms, "updates": updates}
+  row = {"part": "learner", "candidate": candidate, "task": task, "batch": batch,
+         "prioritized": prioritized, "replay_size": replay_size, "num_atoms": cfg.num_atoms,
+         "updates": updates}
   rows = [{**row, "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
            "samples_per_s": round(updates * batch / run_s)}]
   if trace:
     key = jax.random.PRNGKey(2)
     rows.append(_traced({**row, "part": "learner_trace"},
                          lambda s: learn(s, key), state, LEARNER_SCOPES,
-                         lambda wall_s: {"updates_per_s": round(updates / wall_s, 1)}))
+                         lambda wall_s: {"updates_per_s": round(updates / wall_s, 1)},
+                         per=updates))
   return rows
 
 
@@ -162,16 +190,21 @@ def _repeat(fn, iterations):
   return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
 
 
-def _traced(row, fn, state, scopes, rate) -> dict:
-  """``row`` with ``rate(wall_s)``, ``busy_fraction`` and each scope's share of the device
-  time of ``fn(state)`` (trace_split), or with the error of a trace that failed: a device
-  whose profiler gives no usable trace must not cost the measurements still to come."""
+def _traced(row, fn, state, scopes, rate, per) -> dict:
+  """``row`` with ``rate(wall_s)``, ``busy_fraction``, and each scope's share of the device
+  time of ``fn(state)`` and its kernels per ``per``-th of a call (trace_split), or with the
+  error of a trace that failed: a device whose profiler gives no usable trace must not cost
+  the measurements still to come."""
   try:
     split = trace_split(fn, state, scopes)
   except Exception as e:  # noqa: BLE001 - recorded in the row
     return {**row, "error": f"{type(e).__name__}: {e}"}
+  name = lambda scope: scope or "unscoped"
+  kernels = split["kernels"]
   return {**row, **rate(split["wall_s"]), "busy_fraction": round(split["busy_fraction"], 3),
-          **{f"{k or 'unscoped'}_fraction": round(v, 4) for k, v in split["fractions"].items()}}
+          **{f"{name(k)}_fraction": round(v, 4) for k, v in split["fractions"].items()},
+          "kernels": round(sum(kernels.values()) / per, 1),
+          **{f"{name(k)}_kernels": round(v / per, 1) for k, v in kernels.items()}}
 
 
 def loop_trace(task, backend, agent, iterations) -> dict:
@@ -181,7 +214,7 @@ def loop_trace(task, backend, agent, iterations) -> dict:
          "batch": cfg.batch_size, "replay_ratio": cfg.effective_replay_ratio}
   steps = iterations * algo.steps_per_iteration
   return _traced(row, _repeat(algo.train_iteration, iterations), state, LOOP_SCOPES,
-                 lambda wall_s: {"env_steps_per_s": round(steps / wall_s)})
+                 lambda wall_s: {"env_steps_per_s": round(steps / wall_s)}, per=iterations)
 
 
 def loop_split(task, backend, agent, iterations) -> dict:
@@ -220,6 +253,9 @@ def main(argv=None) -> int:
   p.add_argument("--trace", action="store_true",
                  help="also split each learner and loop measurement by named scope, from a "
                       "profiler trace")
+  p.add_argument("--candidates", action="store_true",
+                 help="also time each of CANDIDATES (ways to launch fewer kernels) against "
+                      "the learner as it is, prioritized, at each batch size")
   p.add_argument("--breakdown", action="store_true",
                  help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
@@ -234,6 +270,14 @@ def main(argv=None) -> int:
         rows.append(row)
         print(row, file=sys.stderr, flush=True)
       save(echo=False)
+  if a.candidates:
+    for batch in a.batch_sizes:
+      for candidate in CANDIDATES:
+        for row in learner_rate(a.task, a.backend, batch, True, a.updates, a.replay_size,
+                                1024, trace=a.trace, candidate=candidate):
+          rows.append(row)
+          print(row, file=sys.stderr, flush=True)
+        save(echo=False)
   if a.breakdown:
     for batch in a.batch_sizes:
       rows.append(breakdown(a.task, a.backend, batch, a.updates, a.replay_size))

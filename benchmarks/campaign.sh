@@ -103,12 +103,15 @@ case $part in
       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
       anchor sac walker_walk 1.5 260 ;;
   # s9's loop is at batch 4096 only: s4's two batch-256 cells (512 and 128 updates of 256 per
-  # iteration) did not finish in what was left of its 200 s.
-  s9) timeout 330 python -m benchmarks.bench_learner --batch-sizes 256 512 \
-        --loop-batch-sizes 4096 --num-envs 4096 1024 --updates 200 --iterations 3 \
-        --trace --out "$out/learner.json" 2> "$out/learner.log"
+  # iteration) did not finish in what was left of its 200 s. Its learner part times the
+  # candidates for fewer kernels per update (bench_learner.CANDIDATES) at batch 512, each
+  # traced; Brax SAC's rate on this card is session 5's (s9s).
+  s9) timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
+        --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
       pack
-      anchor sac cartpole_swingup 1.5 220 ;;
+      timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+        --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" \
+        2> "$out/loop.log" ;;
   # s9 for a short slot: one loop cell (K = 4096), and Brax SAC only long enough for its rate.
   s9s) timeout 220 python -m benchmarks.bench_learner --batch-sizes 256 512 \
         --loop-batch-sizes 4096 --num-envs 4096 --updates 200 --iterations 3 \

@@ -9,6 +9,7 @@ the outermost scope of interest splits the one program as it ran.
 
   split = trace_split(step, state, scopes=("sim", "update"), repeats=3)
   split["fractions"]  # {"sim": 0.08, "update": 0.85, "": 0.05, "xla": 0.02}
+  split["kernels"]    # {"sim": 41.0, "update": 97.0, ...}: device events per call
 
 ``busy_fraction`` is device time over wall time. Below 1, the device waited for the host
 (launches, syncs). On a CPU, thunks run on several threads, so it can exceed 1.
@@ -54,24 +55,35 @@ def op_scopes(hlo_text: str, scopes: Sequence[str]) -> tuple[str, dict[str, str]
   return module.group(1), out
 
 
-def device_time_by_scope(events: list[dict], module: str,
-                         scope_of: dict[str, str]) -> dict[str, float]:
-  """Seconds of trace ``events`` (Chrome/Perfetto JSON) of ``module`` per scope.
-
-  Only events on a device's own timeline count when the trace has one (a GPU's kernels);
-  otherwise (a CPU) every event that names an instruction does. An instruction with no
-  op_name (XLA's own copies and layout changes) counts under ``UNNAMED``.
-  """
+def _module_events(events: list[dict], module: str) -> list[dict]:
+  """The timed events of ``module``'s instructions: only those on a device's own timeline
+  when the trace has one (a GPU's kernels), otherwise (a CPU) every one that names one."""
   devices = {e["pid"] for e in events if e.get("ph") == "M" and e.get("name") == "process_name"
              and "/device:" in str(e.get("args", {}).get("name", ""))}
   timed = [e for e in events if e.get("ph") == "X" and "dur" in e
            and (e.get("args") or {}).get("hlo_module") == module
            and "hlo_op" in (e.get("args") or {})]
-  on_device = [e for e in timed if e["pid"] in devices]
+  return [e for e in timed if e["pid"] in devices] or timed
+
+
+def device_time_by_scope(events: list[dict], module: str,
+                         scope_of: dict[str, str]) -> dict[str, float]:
+  """Seconds of trace ``events`` (Chrome/Perfetto JSON) of ``module`` per scope.
+
+  An instruction with no op_name (XLA's own copies and layout changes) counts under
+  ``UNNAMED``.
+  """
   seconds = collections.Counter()
-  for e in on_device or timed:
+  for e in _module_events(events, module):
     seconds[scope_of.get(e["args"]["hlo_op"], UNNAMED)] += e["dur"] * 1e-6
   return dict(seconds)
+
+
+def kernels_by_scope(events: list[dict], module: str, scope_of: dict[str, str]) -> dict[str, int]:
+  """How many device events (on a GPU: kernel launches) of ``module`` each scope had. At
+  small batches a step's time is this count times a launch's few microseconds."""
+  return dict(collections.Counter(scope_of.get(e["args"]["hlo_op"], UNNAMED)
+                                  for e in _module_events(events, module)))
 
 
 def _trace_events(directory: pathlib.Path) -> list[dict]:
@@ -95,7 +107,7 @@ def trace_split(fn: Callable[[Any], Any], state: Any, scopes: Sequence[str],
   and splits its device time by ``scopes``.
 
   Fractions are of the device time: "" is every other scope, ``UNNAMED`` what XLA added
-  with no scope (copies, layout changes).
+  with no scope (copies, layout changes). ``kernels`` are device events per call by scope.
   """
   lowered = jax.jit(fn, donate_argnums=0).lower(state)
   compiled = lowered.compile(_NO_GRAPHS if jax.default_backend() == "gpu" else None)
@@ -113,8 +125,10 @@ def trace_split(fn: Callable[[Any], Any], state: Any, scopes: Sequence[str],
       jax.profiler.stop_trace()
     events = _trace_events(pathlib.Path(d))
   seconds = device_time_by_scope(events, module, scope_of)
+  kernels = kernels_by_scope(events, module, scope_of)
   device_s = sum(seconds.values()) / repeats
   if device_s <= 0:
     raise RuntimeError(f"the trace has no device events of {module}; {_describe(events)}")
   return {"wall_s": wall_s, "device_s": device_s, "busy_fraction": device_s / wall_s,
-          "fractions": {k: v / repeats / device_s for k, v in sorted(seconds.items())}}
+          "fractions": {k: v / repeats / device_s for k, v in sorted(seconds.items())},
+          "kernels": {k: v / repeats for k, v in sorted(kernels.items())}}

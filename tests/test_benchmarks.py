@@ -173,6 +173,9 @@ def test_device_time_prefers_the_device_timeline():
   # No device timeline (a CPU trace): the host's events are the ones that ran the ops.
   assert trace_split.device_time_by_scope(host, "jit_step", scopes) == pytest.approx(
       {"sim": 50e-6, "update": 50e-6})
+  # Kernels are counted on the same events: the other module's sin.1 is not one of them.
+  assert trace_split.kernels_by_scope(host + device + [named], "jit_step", scopes) == {
+      "sim": 1, "update": 1, trace_split.UNNAMED: 1, "": 1}
 
 
 def test_an_unusable_trace_says_what_it_holds():
@@ -195,3 +198,4 @@ def test_trace_split_of_a_real_program():
   assert {"sim", "update"} <= set(split["fractions"])
   assert sum(split["fractions"].values()) == pytest.approx(1.0)
   assert split["device_s"] > 0 and split["wall_s"] > 0
+  assert split["kernels"]["update"] >= 3  # per call: the trace's two calls are averaged
