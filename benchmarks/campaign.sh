@@ -118,6 +118,18 @@ case $part in
         --trace --out "$out/learner.json" 2> "$out/learner.log"
       pack
       anchor sac cartpole_swingup 0.75 170 ;;
+  # Session 6's plan, for the device time that failed starts left: s15 (carrying warp's other
+  # parts) the sim ceiling of s8 and the learner part of s9; s16 the loop part of s9 and
+  # Brax SAC on walker_walk (s8's).
+  s15) sim warp 130 cheetah_run humanoid_run
+       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
+       timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
+         --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log" ;;
+  s16) timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+         --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" \
+         2> "$out/loop.log"
+       pack
+       anchor sac walker_walk 1.5 260 ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -134,7 +146,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s14, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s16, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
