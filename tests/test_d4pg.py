@@ -201,8 +201,11 @@ def test_d4pg_and_d3pg_beat_random_on_cartpole_swingup():
   eval_keys = _keys(1)
   score = jax.jit(jax.vmap(lambda p, k: evaluate(env, d4pg.policy, p, k, 8).returns.mean()))
   rand = RandomPolicy(env, RandomConfig())
+  # Jitted: eagerly, init's reset of the envs compiles its ops one by one (~40 s); under jit
+  # XLA drops it, as the policy's parameters (a key) do not depend on it.
+  rand_params = jax.jit(jax.vmap(lambda k: rand.policy_params(rand.init(k))))(_keys(0))
   baseline = jax.jit(jax.vmap(lambda p, k: evaluate(env, rand.policy, p, k, 8).returns.mean()))(
-      jax.vmap(rand.policy_params)(jax.vmap(rand.init)(_keys(0))), eval_keys)
+      rand_params, eval_keys)
   baseline = float(np.median(baseline))
   returns = {}
   for name in ("d4pg", "d3pg"):

@@ -263,9 +263,11 @@ def test_ppo_beats_random_on_cartpole_swingup(cartpole):
   ppo = jax.jit(jax.vmap(lambda p, k: score(algo, p, k)))(
       jax.vmap(algo.policy_params)(state), eval_keys)
   rand = RandomPolicy(env, RandomConfig())
-  rand_state = jax.vmap(rand.init)(jax.random.split(jax.random.PRNGKey(0), _SEEDS))
-  baseline = jax.jit(jax.vmap(lambda p, k: score(rand, p, k)))(
-      jax.vmap(rand.policy_params)(rand_state), eval_keys)
+  # Jitted: eagerly, init's reset of the envs compiles its ops one by one (~40 s); under jit
+  # XLA drops it, as the policy's parameters (a key) do not depend on it.
+  rand_params = jax.jit(jax.vmap(lambda k: rand.policy_params(rand.init(k))))(
+      jax.random.split(jax.random.PRNGKey(0), _SEEDS))
+  baseline = jax.jit(jax.vmap(lambda p, k: score(rand, p, k)))(rand_params, eval_keys)
   ppo, baseline = float(np.median(ppo)), float(np.median(baseline))
   print(f"cartpole_swingup median return: ppo {ppo:.1f}, random {baseline:.1f}")
   # Random scores ~25 of 1000; PPO reaches ~200 here (see README).
