@@ -99,6 +99,8 @@ case $part in
   # without CUDA graphs, and the learner is traced too), then s10-s14.
   s7) anchor ppo walker_walk 1.5 320
       train ppo walker_walk 1.5 230 ;;
+  s7s) anchor ppo walker_walk 1.0 260  # s7 for a short slot: one minute each
+       train ppo walker_walk 1.0 180 ;;
   s8) sim warp 130 cheetah_run humanoid_run
       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
       anchor sac walker_walk 1.5 260 ;;
@@ -146,7 +148,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s16, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s16, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
