@@ -132,6 +132,12 @@ case $part in
          2> "$out/loop.log"
        pack
        anchor sac walker_walk 1.5 260 ;;
+  # s17: what of s15 fits a call of 400 s without warp: the learner's candidates, and the mjx
+  # sim ceiling.
+  s17) timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
+         --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
+       pack
+       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -148,7 +154,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s16, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s17, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
