@@ -64,26 +64,46 @@ def _filled_agent(task, backend, agent=D4PG, **overrides):
 @dataclasses.dataclass(frozen=True)
 class _FlatAdam(D4PG):
   """Each network's clip and Adam over its parameters raveled into one vector
-  (``optax.flatten``): the same maths in a few kernels, not a few per parameter array."""
+  (``optax.flatten``): the same maths in fewer kernels, at the price of a concatenation and
+  a split per step."""
 
   def _optimizers(self):
     return tuple(optax.flatten(o) for o in super()._optimizers())
+
+
+@dataclasses.dataclass(frozen=True)
+class _PerLeafClip(D4PG):
+  """The learner before session 6's cuts: optax's clip, a norm reduction per array."""
+
+  def _optimizers(self):
+    c = self.config
+    return tuple(optax.chain(optax.clip_by_global_norm(c.max_grad_norm), optax.adam(lr))
+                 for lr in (c.actor_lr, c.critic_lr))
+
+
+@dataclasses.dataclass(frozen=True)
+class _BehaviourCopy(D4PG):
+  """The learner before session 6's cuts: at t_actors = 1 the actors' parameters were a copy
+  of the online actor carried beside it, one copy kernel per array per step."""
+
+  def init(self, key):
+    state = super().init(key)
+    return state.replace(behaviour=state.params.actor)
 
 
 CANDIDATES = {
     "default": (D4PG, {}),
     "flat_adam": (_FlatAdam, {}),
     "no_clip": (D4PG, {"max_grad_norm": None}),
-    "target_every_step": (D4PG, {"t_target": 1}),
+    "per_leaf_clip": (_PerLeafClip, {}),
+    "behaviour_copy": (_BehaviourCopy, {}),
 }
 """Ways to launch fewer kernels per update, timed against the learner as it is (issue 3):
-(agent class, config overrides). ``no_clip`` and ``target_every_step`` change the maths;
-they measure what the clip and the periodic target copy cost, as bounds on what fusing them
-could save."""
-
-
-LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
-"""The named scopes of one learner step (algorithms/d4pg/learner.py)."""
+(agent class, config overrides). ``no_clip`` changes the maths: it bounds what any clip
+could save. ``per_leaf_clip`` and ``behaviour_copy`` are the learner before the cuts that
+session 6's H100 trace suggested, to measure them. Session 6 also timed a periodic target
+copy against copying every step: the periodic select is fused into the update, the copy is
+not (``results/2026-12-14-h100-s6``)."""
 
 
 def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs,

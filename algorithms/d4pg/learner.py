@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from algorithms.common import episodes, sharding
+from algorithms.common import episodes, optim, sharding
 from algorithms.common.networks import Critic, DeterministicActor
 from algorithms.d4pg import replay as replay_lib
 from algorithms.d4pg.config import D4PGConfig
@@ -42,7 +42,9 @@ class D4PGState:
   target: Params
   """Target parameters (theta', w')."""
   behaviour: Any
-  """Actor parameters the K actors act with: refreshed every t_actors learner steps."""
+  """Actor parameters the K actors act with, refreshed every t_actors learner steps; None
+  with t_actors = 1, where they act with the online actor: a copy of it carried beside it
+  would cost a copy kernel per parameter array per learner step (a GPU trace showed them)."""
   actor_opt: Any
   critic_opt: Any
   replay: replay_lib.Replay
@@ -100,7 +102,7 @@ class D4PG(sharding.Sharded):
 
   def _optimizers(self):
     c = self.config
-    clip = ([optax.clip_by_global_norm(c.max_grad_norm)] if c.max_grad_norm is not None else [])
+    clip = [optim.clip_by_global_norm(c.max_grad_norm)] if c.max_grad_norm is not None else []
     return (optax.chain(*clip, optax.adam(c.actor_lr)),
             optax.chain(*clip, optax.adam(c.critic_lr)))
 
@@ -114,7 +116,7 @@ class D4PG(sharding.Sharded):
                     critic=self.critic_net.init(k_critic, obs, act))
     actor_opt, critic_opt = self._optimizers()
     return D4PGState(
-        params=params, target=params, behaviour=params.actor,
+        params=params, target=params, behaviour=params.actor if c.t_actors > 1 else None,
         actor_opt=actor_opt.init(params.actor), critic_opt=critic_opt.init(params.critic),
         replay=replay_lib.init(c.replay_size, c.num_envs, spec.observation_size,
                                spec.action_size),
@@ -128,6 +130,10 @@ class D4PG(sharding.Sharded):
   def policy(self, params: Any, obs: jax.Array) -> jax.Array:
     return self.actor_net.apply(params, obs)
 
+  def acting_params(self, state: D4PGState) -> Any:
+    """The actor parameters the K actors explore with (the paper's actor/learner lag)."""
+    return state.params.actor if state.behaviour is None else state.behaviour
+
   def train_iteration(self, state: D4PGState) -> tuple[D4PGState, dict[str, jax.Array]]:
     state, act_metrics = self._act(state)
     # Every shard holds the same number of rows, so the table's total is D times a shard's.
@@ -139,14 +145,14 @@ class D4PG(sharding.Sharded):
   # -- acting --------------------------------------------------------------------------
   def _act(self, state: D4PGState):
     """Unrolls the K actors for ``unroll_length`` steps and writes the steps to replay."""
-    c = self.config
+    c, acting = self.config, self.acting_params(state)
 
     def step(carry, key):
       env_state, noise = carry
       obs = env_state.obs
       with jax.named_scope("policy"):  # scopes name the loop's parts in profiles
         noise = self._next_noise(noise, key)
-        action = jnp.clip(self.policy(state.behaviour, obs) + noise, -1.0, 1.0)
+        action = jnp.clip(self.policy(acting, obs) + noise, -1.0, 1.0)
       env_state, result = self.env.step(env_state, action)
       # OU noise restarts with each episode; Gaussian noise has no memory anyway.
       noise = noise * (1.0 - result.done)[:, None]
@@ -231,13 +237,15 @@ class D4PG(sharding.Sharded):
     state = state.replace(
         params=params, actor_opt=a_state, critic_opt=c_state,
         target=self._next_target(state.target, params, learner_steps),
-        behaviour=_every(learner_steps, c.t_actors, params.actor, state.behaviour),
+        behaviour=(None if state.behaviour is None
+                   else _every(learner_steps, c.t_actors, params.actor, state.behaviour)),
         learner_steps=learner_steps)
     metrics = self.shards.mean({"critic_loss": critic_loss, "actor_loss": actor_loss,
                                 "n_step_discount_mean": batch.discount_t.mean()})
     # Before clipping: a norm that grows over a run is the first sign of a divergence.
-    metrics.update(actor_grad_norm=optax.global_norm(actor_grads),
-                   critic_grad_norm=optax.global_norm(critic_grads))
+    # The clip's own norms: XLA computes each once.
+    metrics.update(actor_grad_norm=optim.global_norm(actor_grads),
+                   critic_grad_norm=optim.global_norm(critic_grads))
     return state, priority, metrics
 
   def _critic_loss(self, critic_params, target: Params, batch: replay_lib.Batch,

@@ -35,7 +35,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from algorithms.common import episodes, normalization, sharding
+from algorithms.common import episodes, normalization, optim, sharding
 from algorithms.ppo import losses
 from algorithms.ppo.networks import PolicyNetwork, TanhNormal, ValueNetwork
 from tasks.env import BatchedEnv, EnvState
@@ -246,7 +246,7 @@ class PPO(sharding.Sharded):
     adam = optax.adam(self.config.learning_rate)
     if self.config.max_grad_norm is None:
       return adam
-    return optax.chain(optax.clip_by_global_norm(self.config.max_grad_norm), adam)
+    return optax.chain(optim.clip_by_global_norm(self.config.max_grad_norm), adam)
 
   def init(self, key: jax.Array) -> PPOState:
     key, policy_key, value_key, env_key = jax.random.split(key, 4)
@@ -360,7 +360,7 @@ class PPO(sharding.Sharded):
     grads, metrics = self.shards.mean((grads, metrics))
     updates, opt_state = self._optimizer.update(grads, opt_state, params)
     params = optax.apply_updates(params, updates)
-    return (params, opt_state), {**metrics, "grad_norm": optax.global_norm(grads)}
+    return (params, opt_state), {**metrics, "grad_norm": optim.global_norm(grads)}
 
   def _loss(self, params: PPOParams, mb: Batch, key: jax.Array):
     cfg = self.config
