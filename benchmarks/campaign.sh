@@ -138,6 +138,17 @@ case $part in
          --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
        pack
        sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run ;;
+  # Session 6 ran s17 and the warp sims of s15 (cheetah_run, humanoid_run). Next: s7 (or s7s),
+  # then s18 (mjx, a first call: the mjx sims s17 had no time for, and the candidates again,
+  # now with the learner before session 6's cuts), s19 (warp carried: walker_walk's warp row
+  # again with the printfs off, and s16's loop), then s10-s14.
+  s18) sim mjx 200 cheetah_run humanoid_run
+       timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
+         --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log" ;;
+  s19) sim warp 120 walker_walk
+       timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+         --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" \
+         2> "$out/loop.log" ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -154,7 +165,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s17, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s19, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
