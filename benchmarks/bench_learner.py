@@ -274,8 +274,8 @@ def main(argv=None) -> int:
                  help="also split each learner and loop measurement by named scope, from a "
                       "profiler trace")
   p.add_argument("--candidates", action="store_true",
-                 help="also time each of CANDIDATES (ways to launch fewer kernels) against "
-                      "the learner as it is, prioritized, at each batch size")
+                 help="also time each of CANDIDATES (ways to launch fewer kernels), "
+                      "prioritized, at each batch size, after the learner as it is")
   p.add_argument("--breakdown", action="store_true",
                  help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
@@ -283,35 +283,31 @@ def main(argv=None) -> int:
   rows = []
   command = "python -m benchmarks.bench_learner " + " ".join(argv or sys.argv[1:])
   save = lambda echo=True: write(a.out, "bench-learner", rows, command, echo)
+
+  def record(*new):
+    """Rows are written as they come, so a call cut short keeps what it measured."""
+    for row in new:
+      rows.append(row)
+      print(row, file=sys.stderr, flush=True)
+    save(echo=False)
+
+  # The learner as it is, then (the prioritized default row is their baseline) the candidates.
+  cells = [(p, "default") for p in (True, False)]
+  cells += [(True, c) for c in CANDIDATES if c != "default"] if a.candidates else []
   for batch in a.batch_sizes:
-    for prioritized in (True, False):
-      for row in learner_rate(a.task, a.backend, batch, prioritized, a.updates,
-                              a.replay_size, 1024, trace=a.trace):
-        rows.append(row)
-        print(row, file=sys.stderr, flush=True)
-      save(echo=False)
-  if a.candidates:
-    for batch in a.batch_sizes:
-      for candidate in CANDIDATES:
-        for row in learner_rate(a.task, a.backend, batch, True, a.updates, a.replay_size,
-                                1024, trace=a.trace, candidate=candidate):
-          rows.append(row)
-          print(row, file=sys.stderr, flush=True)
-        save(echo=False)
+    for prioritized, candidate in cells:
+      record(*learner_rate(a.task, a.backend, batch, prioritized, a.updates, a.replay_size,
+                           1024, trace=a.trace, candidate=candidate))
   if a.breakdown:
     for batch in a.batch_sizes:
-      rows.append(breakdown(a.task, a.backend, batch, a.updates, a.replay_size))
-      print(rows[-1], file=sys.stderr, flush=True)
-      save(echo=False)
+      record(breakdown(a.task, a.backend, batch, a.updates, a.replay_size))
   if not a.skip_loop:
     for batch in a.loop_batch_sizes:
       for k in a.num_envs:
         # One full table for both parts; the trace, last, donates it.
         agent = loop_agent(a.task, a.backend, k, a.replay_size, batch)
         for part in [loop_split] + ([loop_trace] if a.trace else []):
-          rows.append(part(a.task, a.backend, agent, a.iterations))
-          print(rows[-1], file=sys.stderr, flush=True)
-          save(echo=False)
+          record(part(a.task, a.backend, agent, a.iterations))
   save()
   return 0
 

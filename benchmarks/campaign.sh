@@ -44,6 +44,19 @@ sim() {  # sim BACKEND LIMIT_S TASKS...
   pack
 }
 
+# The learner's candidates for fewer kernels (bench_learner.CANDIDATES) at batch 512, each
+# traced; and the loop at K = 4096 and 1024, batch 4096, timed and traced by scope.
+candidates() {
+  timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
+    --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
+  pack
+}
+loop_traces() {
+  timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+    --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
+  pack
+}
+
 case $part in
   1) train d4pg cartpole_swingup 1.5 200
      train ppo cartpole_swingup 1.5 190
@@ -105,15 +118,10 @@ case $part in
       sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
       anchor sac walker_walk 1.5 260 ;;
   # s9's loop is at batch 4096 only: s4's two batch-256 cells (512 and 128 updates of 256 per
-  # iteration) did not finish in what was left of its 200 s. Its learner part times the
-  # candidates for fewer kernels per update (bench_learner.CANDIDATES) at batch 512, each
-  # traced; Brax SAC's rate on this card is session 5's (s9s).
-  s9) timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
-        --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
-      pack
-      timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-        --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" \
-        2> "$out/loop.log" ;;
+  # iteration) did not finish in what was left of its 200 s. Brax SAC's rate on this card is
+  # session 5's (s9s).
+  s9) candidates
+      loop_traces ;;
   # s9 for a short slot: one loop cell (K = 4096), and Brax SAC only long enough for its rate.
   s9s) timeout 220 python -m benchmarks.bench_learner --batch-sizes 256 512 \
         --loop-batch-sizes 4096 --num-envs 4096 --updates 200 --iterations 3 \
@@ -125,30 +133,21 @@ case $part in
   # Brax SAC on walker_walk (s8's).
   s15) sim warp 130 cheetah_run humanoid_run
        sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run
-       timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
-         --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log" ;;
-  s16) timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-         --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" \
-         2> "$out/loop.log"
-       pack
+       candidates ;;
+  s16) loop_traces
        anchor sac walker_walk 1.5 260 ;;
   # s17: what of s15 fits a call of 400 s without warp: the learner's candidates, and the mjx
   # sim ceiling.
-  s17) timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
-         --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
-       pack
+  s17) candidates
        sim mjx 150 cartpole_swingup walker_walk cheetah_run humanoid_run ;;
   # Session 6 ran s17 and the warp sims of s15 (cheetah_run, humanoid_run). Next: s7 (or s7s),
   # then s18 (mjx, a first call: the mjx sims s17 had no time for, and the candidates again,
   # now with the learner before session 6's cuts), s19 (warp carried: walker_walk's warp row
   # again with the printfs off, and s16's loop), then s10-s14.
   s18) sim mjx 200 cheetah_run humanoid_run
-       timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates \
-         --skip-loop --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log" ;;
+       candidates ;;
   s19) sim warp 120 walker_walk
-       timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-         --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" \
-         2> "$out/loop.log" ;;
+       loop_traces ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back

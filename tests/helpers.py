@@ -26,6 +26,15 @@ def warp_env(spec: tasks.TaskSpec) -> BatchedEnv:
     pytest.skip(f"MuJoCo Warp cannot run here: {e}")
 
 
+def random_policy_params(env: BatchedEnv, keys: jax.Array):
+  """(the random policy, its parameters for each of ``keys``), from one jitted init: eagerly,
+  init's reset of the envs compiles its ops one by one (~40 s); under jit XLA drops it, as
+  the parameters (a key) do not depend on it."""
+  from algorithms.random.random_policy import RandomConfig, RandomPolicy
+  rand = RandomPolicy(env, RandomConfig())
+  return rand, jax.jit(jax.vmap(lambda k: rand.policy_params(rand.init(k))))(keys)
+
+
 def rollout(env: BatchedEnv, num_envs: int, num_steps: int, actions: str = "zeros"):
   """``run(key)``: reset ``num_envs`` envs and step them ``num_steps`` times in one scan, with
   zero or (``actions="uniform"``) uniform random actions; returns (first state, last state,

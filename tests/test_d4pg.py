@@ -191,7 +191,7 @@ _MARGIN = {"d4pg": 75.0, "d3pg": 75.0}
 @pytest.mark.slow
 def test_d4pg_and_d3pg_beat_random_on_cartpole_swingup():
   """Median eval return over 2 seeds exceeds the random policy's by a clear margin."""
-  from algorithms.random.random_policy import RandomConfig, RandomPolicy
+  from helpers import random_policy_params
   from harness.evaluation import evaluate
 
   env, d4pg, _, _ = _agent("d4pg")
@@ -200,10 +200,7 @@ def test_d4pg_and_d3pg_beat_random_on_cartpole_swingup():
   assert d4pg.actor_net == d3pg.actor_net
   eval_keys = _keys(1)
   score = jax.jit(jax.vmap(lambda p, k: evaluate(env, d4pg.policy, p, k, 8).returns.mean()))
-  rand = RandomPolicy(env, RandomConfig())
-  # Jitted: eagerly, init's reset of the envs compiles its ops one by one (~40 s); under jit
-  # XLA drops it, as the policy's parameters (a key) do not depend on it.
-  rand_params = jax.jit(jax.vmap(lambda k: rand.policy_params(rand.init(k))))(_keys(0))
+  rand, rand_params = random_policy_params(env, _keys(0))
   baseline = jax.jit(jax.vmap(lambda p, k: evaluate(env, rand.policy, p, k, 8).returns.mean()))(
       rand_params, eval_keys)
   baseline = float(np.median(baseline))

@@ -248,7 +248,7 @@ def test_same_seed_same_result(cartpole):
 
 @pytest.mark.slow
 def test_ppo_beats_random_on_cartpole_swingup(cartpole):
-  from algorithms.random.random_policy import RandomConfig, RandomPolicy
+  from helpers import random_policy_params
   from harness.evaluation import evaluate
 
   env, algo, init, step = cartpole
@@ -262,11 +262,7 @@ def test_ppo_beats_random_on_cartpole_swingup(cartpole):
   eval_keys = jax.random.split(jax.random.PRNGKey(1), _SEEDS)
   ppo = jax.jit(jax.vmap(lambda p, k: score(algo, p, k)))(
       jax.vmap(algo.policy_params)(state), eval_keys)
-  rand = RandomPolicy(env, RandomConfig())
-  # Jitted: eagerly, init's reset of the envs compiles its ops one by one (~40 s); under jit
-  # XLA drops it, as the policy's parameters (a key) do not depend on it.
-  rand_params = jax.jit(jax.vmap(lambda k: rand.policy_params(rand.init(k))))(
-      jax.random.split(jax.random.PRNGKey(0), _SEEDS))
+  rand, rand_params = random_policy_params(env, jax.random.split(jax.random.PRNGKey(0), _SEEDS))
   baseline = jax.jit(jax.vmap(lambda p, k: score(rand, p, k)))(rand_params, eval_keys)
   ppo, baseline = float(np.median(ppo)), float(np.median(baseline))
   print(f"cartpole_swingup median return: ppo {ppo:.1f}, random {baseline:.1f}")

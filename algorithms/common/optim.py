@@ -4,9 +4,10 @@
 chain of small kernels, that is a reduction kernel per parameter array. Clipping both D4PG
 networks that way cost about 20 of the 138 kernels of an update at batch 512 on an H100
 (``benchmarks/results/2026-12-14-h100-s6``). Off the CPU, the squares of all leaves are
-concatenated first, which XLA fuses into one reduction. On the CPU, kernels are cheap and the
-concatenation is not (a D4PG update at batch 16 took 1.3x as long), so there the sums stay
-per leaf. Either way the values are optax's up to float rounding.
+concatenated first, which XLA fuses into one reduction. On the CPU a kernel costs little and
+the concatenation copies every gradient (it looked slower in a rough timing at batch 16, not
+a recorded one), so there the sums stay per leaf. Either way the values are optax's up to
+float rounding.
 """
 
 from __future__ import annotations
