@@ -91,19 +91,46 @@ class _BehaviourCopy(D4PG):
     return state.replace(behaviour=state.params.actor)
 
 
+@dataclasses.dataclass(frozen=True)
+class _StackedForward(D4PG):
+  """The same losses with each network's forward passes batched into one, a vmap over
+  stacked parameters: the actor at (theta, x_tm1) and (theta', x_t); the critic at
+  (w, x_tm1, a_tm1), (w', x_t, pi'(x_t)) and (sg w, x_tm1, pi(x_tm1)). A batched matmul per
+  layer instead of two or three, at the price of stacking parameters and inputs every step."""
+
+  def _loss(self, params, target, batch, weights, key):
+    sg = jax.lax.stop_gradient
+    a = jax.vmap(self.actor_net.apply)(_stack(params.actor, sg(target.actor)),
+                                       jnp.stack([batch.obs_tm1, batch.obs_t]))
+    out = jax.vmap(self.critic_net.apply)(
+        _stack(params.critic, sg(target.critic), sg(params.critic)),
+        jnp.stack([batch.obs_tm1, batch.obs_t, batch.obs_tm1]),
+        jnp.stack([batch.action_tm1, sg(a[1]), a[0]]))
+    loss, priority = self.head.loss(out[0], batch.reward_t, batch.discount_t, out[1], key)
+    critic_loss = jnp.mean(weights * loss)
+    actor_loss = -jnp.mean(self.head.mean(out[2]))
+    return critic_loss + actor_loss, (critic_loss, actor_loss, priority)
+
+
+def _stack(*trees):
+  return jax.tree.map(lambda *leaves: jnp.stack(leaves), *trees)
+
+
 CANDIDATES = {
     "default": (D4PG, {}),
     "flat_adam": (_FlatAdam, {}),
     "no_clip": (D4PG, {"max_grad_norm": None}),
     "per_leaf_clip": (_PerLeafClip, {}),
     "behaviour_copy": (_BehaviourCopy, {}),
+    "stacked_forward": (_StackedForward, {}),
 }
 """Ways to launch fewer kernels per update, timed against the learner as it is (issue 3):
 (agent class, config overrides). ``no_clip`` changes the maths: it bounds what any clip
 could save. ``per_leaf_clip`` and ``behaviour_copy`` are the learner before the cuts that
 session 6's H100 trace suggested, to measure them. Session 6 also timed a periodic target
 copy against copying every step: the periodic select is fused into the update, the copy is
-not (``results/2026-12-14-h100-s6``)."""
+not (``results/2026-12-14-h100-s6``). All but ``no_clip`` compute the learner's maths
+(``tests/test_benchmarks.py``)."""
 
 
 def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs,

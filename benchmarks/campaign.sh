@@ -47,7 +47,7 @@ sim() {  # sim BACKEND LIMIT_S TASKS...
 # The learner's candidates for fewer kernels (bench_learner.CANDIDATES) at batch 512, each
 # traced; and the loop at K = 4096 and 1024, batch 4096, timed and traced by scope.
 candidates() {
-  timeout 210 python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
+  timeout 240 python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
     --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
   pack
 }

@@ -1,8 +1,10 @@
 """Tests of the benchmark tools that need no GPU: the Brax anchor's bookkeeping, bench-sim's
-rows, and the trace-based split of a program's device time by named scope."""
+rows, the trace-based split of a program's device time by named scope, and bench-learner's
+candidates."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import jax
@@ -10,7 +12,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks import anchor_brax, bench_sim, trace_split
+from algorithms.d4pg.variants import defaults
+from benchmarks import anchor_brax, bench_learner, bench_sim, trace_split
+from helpers import ToyState, make_toy_env
 from harness import logs
 from reports.runs import load_runs
 
@@ -199,3 +203,50 @@ def test_trace_split_of_a_real_program():
   assert sum(split["fractions"].values()) == pytest.approx(1.0)
   assert split["device_s"] > 0 and split["wall_s"] > 0
   assert split["kernels"]["update"] >= 3  # per call: the trace's two calls are averaged
+
+
+SAME_MATHS = [c for c in bench_learner.CANDIDATES if c not in ("default", "no_clip")]
+
+
+def _filled_toy(agent, **overrides):
+  """``agent`` on a toy env of cartpole_swingup's shapes, with a full table of random
+  transitions (``bench_learner._filled``): the learner's maths without a simulator."""
+  def reset(key):
+    del key
+    return ToyState(obs=jnp.zeros(5), reward=jnp.float32(0), done=jnp.float32(0),
+                    t=jnp.float32(0))
+
+  def step(s, action):
+    return s.replace(reward=-jnp.sum(jnp.square(action)), t=s.t + 1)
+
+  env = make_toy_env("cartpole_swingup", 1000, reset, step)
+  cfg = dataclasses.replace(defaults("d4pg", env.spec), num_envs=4, replay_size=256,
+                            min_replay_size=16, batch_size=16, **overrides)
+  algo = agent(env, cfg)
+  return algo, bench_learner._filled(algo, jax.random.PRNGKey(0))
+
+
+@pytest.fixture(scope="module")
+def learner_step():
+  """(state after one learner step, its metrics) of the learner itself, from KEY."""
+  algo, state = _filled_toy(bench_learner.D4PG)
+  return jax.jit(algo._learner_step)(state, KEY)
+
+
+KEY = jax.random.PRNGKey(3)
+
+
+@pytest.mark.parametrize("candidate", SAME_MATHS)
+def test_candidates_compute_the_learners_maths(candidate, learner_step):
+  """A learner step of each candidate that claims the learner's maths gives the learner's
+  parameters, priorities and losses, from the same initial state and key (up to float
+  rounding; the optimiser states' layouts may differ)."""
+  agent, overrides = bench_learner.CANDIDATES[candidate]
+  algo, state = _filled_toy(agent, **overrides)
+  want, want_metrics = learner_step
+  got, got_metrics = jax.jit(algo._learner_step)(state, KEY)
+  close = lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)
+  jax.tree.map(close, got.params, want.params)
+  close(got.replay.priority, want.replay.priority)
+  close(got_metrics["critic_loss"], want_metrics["critic_loss"])
+  close(got_metrics["actor_loss"], want_metrics["actor_loss"])

@@ -222,11 +222,9 @@ class D4PG(sharding.Sharded):
     averaged over devices before Adam, so every device's copy of the parameters stays equal.
     """
     c = self.config
-    (critic_loss, priority), critic_grads = jax.value_and_grad(self._critic_loss, has_aux=True)(
-        state.params.critic, state.target, batch, weights, key)
-    actor_loss, actor_grads = jax.value_and_grad(self._actor_loss)(
-        state.params.actor, state.params.critic, batch.obs_tm1)
-    actor_grads, critic_grads = self.shards.mean((actor_grads, critic_grads))
+    (_, (critic_loss, actor_loss, priority)), grads = jax.value_and_grad(
+        self._loss, has_aux=True)(state.params, state.target, batch, weights, key)
+    actor_grads, critic_grads = self.shards.mean((grads.actor, grads.critic))
 
     actor_opt, critic_opt = self._optimizers()
     a_updates, a_state = actor_opt.update(actor_grads, state.actor_opt)
@@ -247,6 +245,18 @@ class D4PG(sharding.Sharded):
     metrics.update(actor_grad_norm=optim.global_norm(actor_grads),
                    critic_grad_norm=optim.global_norm(critic_grads))
     return state, priority, metrics
+
+  def _loss(self, params: Params, target: Params, batch: replay_lib.Batch, weights: jax.Array,
+            key: jax.Array):
+    """L_critic(w) + L_actor(theta), and (L_critic, L_actor, priorities).
+
+    One function for both, so that one gradient gives each network its own: L_critic does
+    not depend on theta, and L_actor sees w through a stop-gradient (Algorithm 1 computes
+    both gradients at the same (theta, w)).
+    """
+    critic_loss, priority = self._critic_loss(params.critic, target, batch, weights, key)
+    actor_loss = self._actor_loss(params.actor, params.critic, batch.obs_tm1)
+    return critic_loss + actor_loss, (critic_loss, actor_loss, priority)
 
   def _critic_loss(self, critic_params, target: Params, batch: replay_lib.Batch,
                    weights: jax.Array, key: jax.Array):
