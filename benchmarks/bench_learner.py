@@ -112,21 +112,27 @@ class _StackedForward(D4PG):
     return critic_loss + actor_loss, (critic_loss, actor_loss, priority)
 
 
+@dataclasses.dataclass(frozen=True)
+class _StackedFlat(_StackedForward, _FlatAdam):
+  """``stacked_forward`` and ``flat_adam`` together."""
+
+
 def _stack(*trees):
   return jax.tree.map(lambda *leaves: jnp.stack(leaves), *trees)
 
 
 CANDIDATES = {
     "default": (D4PG, {}),
-    "flat_adam": (_FlatAdam, {}),
-    "no_clip": (D4PG, {"max_grad_norm": None}),
+    "stacked_forward": (_StackedForward, {}),
+    "stacked_flat": (_StackedFlat, {}),
     "per_leaf_clip": (_PerLeafClip, {}),
     "behaviour_copy": (_BehaviourCopy, {}),
-    "stacked_forward": (_StackedForward, {}),
+    "flat_adam": (_FlatAdam, {}),
+    "no_clip": (D4PG, {"max_grad_norm": None}),
 }
 """Ways to launch fewer kernels per update, timed against the learner as it is (issue 3):
-(agent class, config overrides). ``no_clip`` changes the maths: it bounds what any clip
-could save. ``per_leaf_clip`` and ``behaviour_copy`` are the learner before the cuts that
+(agent class, config overrides), the newest first, so that a call cut short has measured
+them. ``no_clip`` changes the maths: it bounds what any clip could save. ``per_leaf_clip`` and ``behaviour_copy`` are the learner before the cuts that
 session 6's H100 trace suggested, to measure them. Session 6 also timed a periodic target
 copy against copying every step: the periodic select is fused into the update, the copy is
 not (``results/2026-12-14-h100-s6``). All but ``no_clip`` compute the learner's maths

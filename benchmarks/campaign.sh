@@ -47,7 +47,7 @@ sim() {  # sim BACKEND LIMIT_S TASKS...
 # The learner's candidates for fewer kernels (bench_learner.CANDIDATES) at batch 512, each
 # traced; and the loop at K = 4096 and 1024, batch 4096, timed and traced by scope.
 candidates() {
-  timeout 240 python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
+  timeout 270 python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
     --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
   pack
 }
@@ -144,7 +144,7 @@ case $part in
   # then s18 (mjx, a first call: the mjx sims s17 had no time for, and the candidates again,
   # now with the learner before session 6's cuts), s19 (warp carried: walker_walk's warp row
   # again with the printfs off, and s16's loop), then s10-s14.
-  s18) sim mjx 200 cheetah_run humanoid_run
+  s18) sim mjx 180 cheetah_run humanoid_run
        candidates ;;
   s19) sim warp 120 walker_walk
        loop_traces ;;
