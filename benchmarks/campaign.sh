@@ -46,8 +46,8 @@ sim() {  # sim BACKEND LIMIT_S TASKS...
 
 # The learner's candidates for fewer kernels (bench_learner.CANDIDATES) at batch 512, each
 # traced; and the loop at K = 4096 and 1024, batch 4096, timed and traced by scope.
-candidates() {
-  timeout 270 python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
+candidates() {  # candidates [LIMIT_S]
+  timeout "${1:-270}" python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
     --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
   pack
 }
@@ -148,6 +148,9 @@ case $part in
        candidates ;;
   s19) sim warp 120 walker_walk
        loop_traces ;;
+  # s20: s18 for what failed starts left of session 7's device time (about 350 s).
+  s20) sim mjx 140 cheetah_run humanoid_run
+       candidates 190 ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -164,7 +167,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s19, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s20, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
