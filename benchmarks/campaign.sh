@@ -2,19 +2,22 @@
 # One slot of the GPU campaign (issue 7), sized for a 10-minute device call:
 #   bash benchmarks/campaign.sh PART OUT
 # Each command has its own time limit, so a slow one costs only its own results. Logs and
-# results are written to /tmp/campaign; after every command they are packed, with the runs'
-# logs (config, meta, metrics; no checkpoints), into OUT/results.tgz: one file comes back
-# whatever the call's limit cuts off.
+# results are written to /tmp/campaign; after every command, and every 15 s in between, they
+# are packed, with the runs' logs (config, meta, metrics; no checkpoints), into
+# OUT/results.tgz: one file comes back whatever the call's limit cuts off, up to the last 15 s.
 set -u
 part=$1
 OUT_DIR=$2
 out=/tmp/campaign
 mkdir -p "$out/runs" "$OUT_DIR"
 runs=/tmp/runs
-pack() {
+pack() {  # written aside and renamed: a pack cut off mid-write never replaces a whole one
   (cd $runs 2>/dev/null && find . -name '*.json' -o -name '*.jsonl' | tar cf - -T - | tar xf - -C "$out/runs")
-  tar czf "$OUT_DIR/results.tgz" -C "$out" .
+  tar czf "$OUT_DIR/.results.$BASHPID.tgz" -C "$out" . && mv -f "$OUT_DIR/.results.$BASHPID.tgz" "$OUT_DIR/results.tgz"
 }
+(while sleep 15; do pack; done) 2>/dev/null &
+packer=$!
+trap "kill $packer 2>/dev/null" EXIT
 export PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.txt" 2>&1
 date -u +%FT%TZ > "$out/date.txt"
@@ -148,9 +151,11 @@ case $part in
        candidates ;;
   s19) sim warp 120 walker_walk
        loop_traces ;;
-  # s20: s18 for what failed starts left of session 7's device time (about 350 s).
+  # s20, s21: s18 for what failed starts left of session 7's device time (about 350 s, 300 s).
   s20) sim mjx 140 cheetah_run humanoid_run
        candidates 190 ;;
+  s21) candidates 160
+       sim mjx 130 cheetah_run humanoid_run ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -167,7 +172,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s20, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s21, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
