@@ -132,10 +132,11 @@ CANDIDATES = {
 }
 """Ways to launch fewer kernels per update, timed against the learner as it is (issue 3):
 (agent class, config overrides), the newest first, so that a call cut short has measured
-them. ``no_clip`` changes the maths: it bounds what any clip could save. ``per_leaf_clip`` and ``behaviour_copy`` are the learner before the cuts that
-session 6's H100 trace suggested, to measure them. Session 6 also timed a periodic target
-copy against copying every step: the periodic select is fused into the update, the copy is
-not (``results/2026-12-14-h100-s6``). All but ``no_clip`` compute the learner's maths
+them. ``no_clip`` changes the maths: it bounds what any clip could save. ``per_leaf_clip``
+and ``behaviour_copy`` are the learner before the cuts that session 6's H100 trace
+suggested, to measure them. Session 6 also timed a periodic target copy against copying
+every step: the periodic select is fused into the update, the copy is not
+(``results/2026-12-14-h100-s6``). All but ``no_clip`` compute the learner's maths
 (``tests/test_benchmarks.py``)."""
 
 

@@ -226,14 +226,14 @@ def _filled_toy(agent, **overrides):
   return algo, bench_learner._filled(algo, jax.random.PRNGKey(0))
 
 
+KEY = jax.random.PRNGKey(3)
+
+
 @pytest.fixture(scope="module")
 def learner_step():
   """(state after one learner step, its metrics) of the learner itself, from KEY."""
   algo, state = _filled_toy(bench_learner.D4PG)
   return jax.jit(algo._learner_step)(state, KEY)
-
-
-KEY = jax.random.PRNGKey(3)
 
 
 @pytest.mark.parametrize("candidate", SAME_MATHS)
