@@ -151,7 +151,9 @@ case $part in
        candidates ;;
   s19) sim warp 120 walker_walk
        loop_traces ;;
-  # s20, s21: s18 for what failed starts left of session 7's device time (about 350 s, 300 s).
+  # Session 7 got no machine (twelve failed starts). s20, s21: s18 for what failed starts
+  # leave (about 350 s, 300 s). Next: s18 (or s20 / s21), s19 at once after it, s7 (or s7s),
+  # then s10-s14.
   s20) sim mjx 140 cheetah_run humanoid_run
        candidates 190 ;;
   s21) candidates 160
