@@ -31,7 +31,7 @@ import jax.numpy as jnp
 import optax
 
 from algorithms.d4pg import replay as replay_lib
-from algorithms.d4pg.learner import D4PG
+from algorithms.d4pg.learner import D4PG, CriticOutputs
 from algorithms.d4pg.variants import defaults
 from benchmarks.common import timed, write
 from benchmarks.trace_split import trace_split
@@ -52,13 +52,16 @@ def _filled(algo, key):
   return state.replace(replay=full)
 
 
-def _filled_agent(task, backend, agent=D4PG, **overrides):
-  """(agent, its config, a state with a full table): D4PG's defaults for ``task`` with
-  ``overrides``, built as ``agent`` (the learner or a candidate's subclass)."""
-  spec = get_task(task)
-  cfg = dataclasses.replace(defaults("d4pg", spec), **overrides)
-  algo = agent(make_env(spec, backend), cfg)
+def _filled_agent(env, agent=D4PG, **overrides):
+  """(agent, its config, a state with a full table): D4PG's defaults for ``env``'s task with
+  ``overrides``, built as ``agent`` (the learner or a candidate's subclass) on ``env``."""
+  cfg = dataclasses.replace(defaults("d4pg", env.spec), **overrides)
+  algo = agent(env, cfg)
   return algo, cfg, _filled(algo, jax.random.PRNGKey(0))
+
+
+def _env(task, backend):
+  return make_env(get_task(task), backend)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,7 +101,7 @@ class _StackedForward(D4PG):
   (w, x_tm1, a_tm1), (w', x_t, pi'(x_t)) and (sg w, x_tm1, pi(x_tm1)). A batched matmul per
   layer instead of two or three, at the price of stacking parameters and inputs every step."""
 
-  def _loss(self, params, target, batch, weights, key):
+  def _forward(self, params, target, batch):
     sg = jax.lax.stop_gradient
     a = jax.vmap(self.actor_net.apply)(_stack(params.actor, sg(target.actor)),
                                        jnp.stack([batch.obs_tm1, batch.obs_t]))
@@ -106,10 +109,7 @@ class _StackedForward(D4PG):
         _stack(params.critic, sg(target.critic), sg(params.critic)),
         jnp.stack([batch.obs_tm1, batch.obs_t, batch.obs_tm1]),
         jnp.stack([batch.action_tm1, sg(a[1]), a[0]]))
-    loss, priority = self.head.loss(out[0], batch.reward_t, batch.discount_t, out[1], key)
-    critic_loss = jnp.mean(weights * loss)
-    actor_loss = -jnp.mean(self.head.mean(out[2]))
-    return critic_loss + actor_loss, (critic_loss, actor_loss, priority)
+    return CriticOutputs(*(jax.tree.map(lambda x: x[i], out) for i in range(3)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,6 +140,10 @@ every step: the periodic select is fused into the update, the copy is not
 (``tests/test_benchmarks.py``)."""
 
 
+LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
+"""The named scopes of a learner step (algorithms/d4pg/learner.py)."""
+
+
 def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs,
                  trace=False, candidate="default") -> list[dict]:
   """The learner's updates/s; with ``trace``, also a row of its device time and kernels by
@@ -147,7 +151,7 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
   launch-bound). ``candidate`` is one of ``CANDIDATES``."""
   agent, overrides = CANDIDATES[candidate]
   algo, cfg, state = _filled_agent(
-      task, backend, agent, **{"batch_size": batch, "prioritized": prioritized,
+      _env(task, backend), agent, **{"batch_size": batch, "prioritized": prioritized,
                                "replay_size": replay_size, "num_envs": num_envs, **overrides})
 
   def learn(state, key):
@@ -170,8 +174,8 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
 
 def breakdown(task, backend, batch, updates, replay_size) -> dict:
   """Milliseconds per learner step spent in each part; each part is U calls in one scan."""
-  algo, cfg, state = _filled_agent(task, backend, batch_size=batch, replay_size=replay_size,
-                                   num_envs=1024)
+  algo, cfg, state = _filled_agent(_env(task, backend), batch_size=batch,
+                                   replay_size=replay_size, num_envs=1024)
   r, keys = state.replay, jax.random.split(jax.random.PRNGKey(1), updates)
   alpha, beta = cfg.priority_exponent, cfg.importance_exponent
   idx0, w0 = replay_lib.sample_indices(r, keys[0], batch, cfg.n_step, alpha, beta)
@@ -236,7 +240,8 @@ LOOP_SCOPES = ("sim", "policy", "insert", "sample", "gather", "update", "priorit
 def loop_agent(task, backend, num_envs, replay_size, batch=None):
   """(agent, config, full-table state) of the loop measurements; batch None: the task's."""
   overrides = {} if batch is None else {"batch_size": batch}
-  return _filled_agent(task, backend, num_envs=num_envs, replay_size=replay_size, **overrides)
+  return _filled_agent(_env(task, backend), num_envs=num_envs, replay_size=replay_size,
+                       **overrides)
 
 
 def _repeat(fn, iterations):

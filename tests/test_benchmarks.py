@@ -4,7 +4,6 @@ candidates."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import jax
@@ -12,7 +11,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from algorithms.d4pg.variants import defaults
 from benchmarks import anchor_brax, bench_learner, bench_sim, trace_split
 from helpers import ToyState, make_toy_env
 from harness import logs
@@ -208,9 +206,8 @@ def test_trace_split_of_a_real_program():
 SAME_MATHS = [c for c in bench_learner.CANDIDATES if c not in ("default", "no_clip")]
 
 
-def _filled_toy(agent, **overrides):
-  """``agent`` on a toy env of cartpole_swingup's shapes, with a full table of random
-  transitions (``bench_learner._filled``): the learner's maths without a simulator."""
+def _toy_env():
+  """A toy env of cartpole_swingup's shapes: the learner's maths without a simulator."""
   def reset(key):
     del key
     return ToyState(obs=jnp.zeros(5), reward=jnp.float32(0), done=jnp.float32(0),
@@ -219,11 +216,15 @@ def _filled_toy(agent, **overrides):
   def step(s, action):
     return s.replace(reward=-jnp.sum(jnp.square(action)), t=s.t + 1)
 
-  env = make_toy_env("cartpole_swingup", 1000, reset, step)
-  cfg = dataclasses.replace(defaults("d4pg", env.spec), num_envs=4, replay_size=256,
-                            min_replay_size=16, batch_size=16, **overrides)
-  algo = agent(env, cfg)
-  return algo, bench_learner._filled(algo, jax.random.PRNGKey(0))
+  return make_toy_env("cartpole_swingup", 1000, reset, step)
+
+
+def _filled_toy(agent, **overrides):
+  """``agent`` on the toy env with a full table of random transitions."""
+  algo, _, state = bench_learner._filled_agent(
+      _toy_env(), agent, num_envs=4, replay_size=256, min_replay_size=16, batch_size=16,
+      **overrides)
+  return algo, state
 
 
 KEY = jax.random.PRNGKey(3)
@@ -250,3 +251,18 @@ def test_candidates_compute_the_learners_maths(candidate, learner_step):
   close(got.replay.priority, want.replay.priority)
   close(got_metrics["critic_loss"], want_metrics["critic_loss"])
   close(got_metrics["actor_loss"], want_metrics["actor_loss"])
+
+
+def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
+  """bench-learner end to end, on the toy env at toy sizes, traced: every measurement ends
+  as a row and no trace ends as an error row (a name missing at run time cost no device
+  time here, where on a GPU it cost the whole call)."""
+  monkeypatch.setattr(bench_learner, "_env", lambda task, backend: _toy_env())
+  out = tmp_path / "learner.json"
+  assert bench_learner.main(["--batch-sizes", "16", "--num-envs", "4", "--replay-size", "16384",
+                             "--updates", "2", "--iterations", "1", "--trace",
+                             "--out", str(out)]) == 0
+  rows = json.loads(out.read_text())["rows"]
+  assert [r["part"] for r in rows] == ["learner", "learner_trace"] * 2 + ["loop", "loop_trace"]
+  assert not [r for r in rows if "error" in r]
+  assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))

@@ -36,6 +36,18 @@ class Params:
 
 
 @flax.struct.dataclass
+class CriticOutputs:
+  """The critic head's outputs at the three points the losses read.
+
+  ``tm1``: Z_w(x_tm1, a_tm1), the prediction; ``t``: Z_w'(x_t, pi_theta'(x_t)), the N-step
+  bootstrap; ``pi``: Z_sg(w)(x_tm1, pi_theta(x_tm1)), through which only the actor learns.
+  """
+  tm1: Any
+  t: Any
+  pi: Any
+
+
+@flax.struct.dataclass
 class D4PGState:
   params: Params
   """Online parameters (theta, w)."""
@@ -254,24 +266,20 @@ class D4PG(sharding.Sharded):
     not depend on theta, and L_actor sees w through a stop-gradient (Algorithm 1 computes
     both gradients at the same (theta, w)).
     """
-    critic_loss, priority = self._critic_loss(params.critic, target, batch, weights, key)
-    actor_loss = self._actor_loss(params.actor, params.critic, batch.obs_tm1)
+    out = self._forward(params, target, batch)
+    loss, priority = self.head.loss(out.tm1, batch.reward_t, batch.discount_t, out.t, key)
+    critic_loss = jnp.mean(weights * loss)  # Algorithm 1, l. 7-9: importance-weighted.
+    actor_loss = -jnp.mean(self.head.mean(out.pi))  # l. 10: through the critic's mean.
     return critic_loss + actor_loss, (critic_loss, actor_loss, priority)
 
-  def _critic_loss(self, critic_params, target: Params, batch: replay_lib.Batch,
-                   weights: jax.Array, key: jax.Array):
-    """Importance-weighted head loss on N-step targets Z'(x_t, pi'(x_t)) (Algorithm 1, l. 7-9)."""
+  def _forward(self, params: Params, target: Params, batch: replay_lib.Batch) -> CriticOutputs:
+    """The critic's three forward passes that the losses read (see ``CriticOutputs``)."""
     a_t = self.actor_net.apply(target.actor, batch.obs_t)
-    out_t = self.critic_net.apply(target.critic, batch.obs_t, a_t)
-    out_tm1 = self.critic_net.apply(critic_params, batch.obs_tm1, batch.action_tm1)
-    loss, priority = self.head.loss(out_tm1, batch.reward_t, batch.discount_t, out_t, key)
-    return jnp.mean(weights * loss), priority
-
-  def _actor_loss(self, actor_params, critic_params, obs_tm1: jax.Array) -> jax.Array:
-    """-E[Z(x, pi(x))]: the deterministic policy gradient through the critic's mean (l. 10)."""
-    action = self.actor_net.apply(actor_params, obs_tm1)
-    out = self.critic_net.apply(jax.lax.stop_gradient(critic_params), obs_tm1, action)
-    return -jnp.mean(self.head.mean(out))
+    a_pi = self.actor_net.apply(params.actor, batch.obs_tm1)
+    return CriticOutputs(
+        tm1=self.critic_net.apply(params.critic, batch.obs_tm1, batch.action_tm1),
+        t=self.critic_net.apply(target.critic, batch.obs_t, a_t),
+        pi=self.critic_net.apply(jax.lax.stop_gradient(params.critic), batch.obs_tm1, a_pi))
 
   def _next_target(self, target: Params, params: Params, learner_steps: jax.Array) -> Params:
     tau = self.config.target_polyak
