@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-from typing import Any, Callable
+from typing import Any
 
 from tasks.registry import choose
 from tasks.spec import TaskSpec

@@ -15,7 +15,6 @@ import sys
 import time
 
 import jax
-import jax.numpy as jnp
 
 from benchmarks.common import timed, write
 from tasks import get_task, make_env
