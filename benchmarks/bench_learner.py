@@ -31,7 +31,7 @@ import jax.numpy as jnp
 import optax
 
 from algorithms.d4pg import replay as replay_lib
-from algorithms.d4pg.learner import D4PG, CriticOutputs
+from algorithms.d4pg.learner import CriticOutputs, D4PG
 from algorithms.d4pg.variants import defaults
 from benchmarks.common import timed, write
 from benchmarks.trace_split import trace_split
@@ -152,7 +152,8 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
   agent, overrides = CANDIDATES[candidate]
   algo, cfg, state = _filled_agent(
       _env(task, backend), agent, **{"batch_size": batch, "prioritized": prioritized,
-                               "replay_size": replay_size, "num_envs": num_envs, **overrides})
+                                     "replay_size": replay_size, "num_envs": num_envs,
+                                     **overrides})
 
   def learn(state, key):
     return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]

@@ -255,8 +255,8 @@ def test_candidates_compute_the_learners_maths(candidate, learner_step):
 
 def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   """bench-learner end to end, on the toy env at toy sizes, traced: every measurement ends
-  as a row and no trace ends as an error row (a name missing at run time cost no device
-  time here, where on a GPU it cost the whole call)."""
+  as a row and no trace as an error row. A mistake that only running finds (session 6 left
+  a name undefined in the traced path) then costs CPU seconds here, not a GPU call."""
   monkeypatch.setattr(bench_learner, "_env", lambda task, backend: _toy_env())
   out = tmp_path / "learner.json"
   assert bench_learner.main(["--batch-sizes", "16", "--num-envs", "4", "--replay-size", "16384",
