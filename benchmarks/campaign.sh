@@ -158,7 +158,7 @@ case $part in
        candidates 190 ;;
   s21) candidates 160
        sim mjx 130 cheetah_run humanoid_run ;;
-  # Session 8: nine failed starts again. s22: the candidates alone, for the last 500 s
+  # Session 8: twelve failed starts again. s22: the candidates alone, for the last 500 s
   # (LIMIT=S for less).
   s22) candidates "${LIMIT:-240}" ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
