@@ -160,8 +160,8 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
 
   compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1))
   row = {"part": "learner", "candidate": candidate, "task": task, "batch": batch,
-         "prioritized": prioritized, "replay_size": replay_size, "num_atoms": cfg.num_atoms,
-         "updates": updates}
+         "prioritized": prioritized, "replay_size": replay_size, "num_envs": num_envs,
+         "num_atoms": cfg.num_atoms, "updates": updates}
   rows = [{**row, "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
            "samples_per_s": round(updates * batch / run_s)}]
   if trace:
@@ -173,10 +173,10 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
   return rows
 
 
-def breakdown(task, backend, batch, updates, replay_size) -> dict:
+def breakdown(task, backend, batch, updates, replay_size, num_envs) -> dict:
   """Milliseconds per learner step spent in each part; each part is U calls in one scan."""
   algo, cfg, state = _filled_agent(_env(task, backend), batch_size=batch,
-                                   replay_size=replay_size, num_envs=1024)
+                                   replay_size=replay_size, num_envs=num_envs)
   r, keys = state.replay, jax.random.split(jax.random.PRNGKey(1), updates)
   alpha, beta = cfg.priority_exponent, cfg.importance_exponent
   idx0, w0 = replay_lib.sample_indices(r, keys[0], batch, cfg.n_step, alpha, beta)
@@ -303,7 +303,11 @@ def main(argv=None) -> int:
   p.add_argument("--backend", default="mjx")
   p.add_argument("--batch-sizes", nargs="*", type=int, default=[256, 512],
                  help="learner batch sizes to time (none: only the loop split)")
-  p.add_argument("--num-envs", nargs="+", type=int, default=[1024, 4096])
+  p.add_argument("--num-envs", nargs="+", type=int, default=[1024, 4096],
+                 help="parallel envs K of each loop split")
+  p.add_argument("--learner-num-envs", type=int, default=1024,
+                 help="K of the table the learner rows sample from (it sets the table's "
+                      "layout, R / K steps per env, not the learner's work)")
   p.add_argument("--replay-size", type=int, default=1_000_000)
   p.add_argument("--updates", type=int, default=500)
   p.add_argument("--iterations", type=int, default=10)
@@ -337,10 +341,11 @@ def main(argv=None) -> int:
   for batch in a.batch_sizes:
     for prioritized, candidate in cells:
       record(*learner_rate(a.task, a.backend, batch, prioritized, a.updates, a.replay_size,
-                           1024, trace=a.trace, candidate=candidate))
+                           a.learner_num_envs, trace=a.trace, candidate=candidate))
   if a.breakdown:
     for batch in a.batch_sizes:
-      record(breakdown(a.task, a.backend, batch, a.updates, a.replay_size))
+      record(breakdown(a.task, a.backend, batch, a.updates, a.replay_size,
+                       a.learner_num_envs))
   if not a.skip_loop:
     for batch in a.loop_batch_sizes:
       for k in a.num_envs:
