@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -121,23 +122,43 @@ def _stack(*trees):
   return jax.tree.map(lambda *leaves: jnp.stack(leaves), *trees)
 
 
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+  """A way to run the learner: the agent class, its config overrides, and XLA options for
+  its compile (``jax.stages.Lowered.compile``; the CPU ignores the GPU ones)."""
+  agent: type[D4PG] = D4PG
+  overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
+  compiler_options: dict[str, str] | None = None
+
+
+GRAPH_WHILE = {"xla_gpu_enable_command_buffer":
+               "FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,DYNAMIC_SLICE_FUSION,WHILE,CONDITIONAL"}
+"""XLA's default command-buffer kinds (``debug_options_flags.cc``) plus WHILE and CONDITIONAL.
+By default XLA replays each run of kernels inside the scan's body as a CUDA graph, but the
+loop itself stays on the host: one graph launch (or more, split at whatever a graph cannot
+hold) per update. With WHILE the whole scan can become one graph whose loop runs on the
+device (CUDA conditional nodes), if everything in the body can be captured."""
+
+
 CANDIDATES = {
-    "default": (D4PG, {}),
-    "stacked_forward": (_StackedForward, {}),
-    "stacked_flat": (_StackedFlat, {}),
-    "per_leaf_clip": (_PerLeafClip, {}),
-    "behaviour_copy": (_BehaviourCopy, {}),
-    "flat_adam": (_FlatAdam, {}),
-    "no_clip": (D4PG, {"max_grad_norm": None}),
+    "default": Candidate(),
+    "graph_while": Candidate(compiler_options=GRAPH_WHILE),
+    "stacked_forward": Candidate(_StackedForward),
+    "stacked_flat": Candidate(_StackedFlat),
+    "per_leaf_clip": Candidate(_PerLeafClip),
+    "behaviour_copy": Candidate(_BehaviourCopy),
+    "flat_adam": Candidate(_FlatAdam),
+    "no_clip": Candidate(overrides={"max_grad_norm": None}),
 }
-"""Ways to launch fewer kernels per update, timed against the learner as it is (issue 3):
-(agent class, config overrides), the newest first, so that a call cut short has measured
-them. ``no_clip`` changes the maths: it bounds what any clip could save. ``per_leaf_clip``
-and ``behaviour_copy`` are the learner before the cuts that session 6's H100 trace
-suggested, to measure them. Session 6 also timed a periodic target copy against copying
-every step: the periodic select is fused into the update, the copy is not
-(``results/2026-12-14-h100-s6``). All but ``no_clip`` compute the learner's maths
-(``tests/test_benchmarks.py``)."""
+"""Ways to launch fewer kernels (or launch them faster) per update, timed against the learner
+as it is (issue 3), the newest first, so that a call cut short has measured them.
+``no_clip`` changes the maths: it bounds what any clip could save. ``per_leaf_clip`` and
+``behaviour_copy`` are the learner before the cuts that session 6's H100 trace suggested, to
+measure them. Session 6 also timed a periodic target copy against copying every step: the
+periodic select is fused into the update, the copy is not (``results/2026-12-14-h100-s6``).
+All but ``no_clip`` compute the learner's maths (``tests/test_benchmarks.py``). A candidate
+with compiler options gets no trace row: ``trace_split`` compiles without graphs, so its
+trace would be the default's."""
 
 
 LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
@@ -149,22 +170,23 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
   """The learner's updates/s; with ``trace``, also a row of its device time and kernels by
   scope and ``busy_fraction`` (under 1: the device waits between kernels, i.e.
   launch-bound). ``candidate`` is one of ``CANDIDATES``."""
-  agent, overrides = CANDIDATES[candidate]
+  c = CANDIDATES[candidate]
   algo, cfg, state = _filled_agent(
-      _env(task, backend), agent, **{"batch_size": batch, "prioritized": prioritized,
-                                     "replay_size": replay_size, "num_envs": num_envs,
-                                     **overrides})
+      _env(task, backend), c.agent, **{"batch_size": batch, "prioritized": prioritized,
+                                       "replay_size": replay_size, "num_envs": num_envs,
+                                       **c.overrides})
 
   def learn(state, key):
     return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]
 
-  compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1))
+  compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1),
+                              compiler_options=c.compiler_options)
   row = {"part": "learner", "candidate": candidate, "task": task, "batch": batch,
          "prioritized": prioritized, "replay_size": replay_size, "num_envs": num_envs,
          "num_atoms": cfg.num_atoms, "updates": updates}
   rows = [{**row, "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
            "samples_per_s": round(updates * batch / run_s)}]
-  if trace:
+  if trace and c.compiler_options is None:
     key = jax.random.PRNGKey(2)
     rows.append(_traced({**row, "part": "learner_trace"},
                          lambda s: learn(s, key), state, LEARNER_SCOPES,
@@ -340,8 +362,15 @@ def main(argv=None) -> int:
   cells += [(True, c) for c in CANDIDATES if c != "default"] if a.candidates else []
   for batch in a.batch_sizes:
     for prioritized, candidate in cells:
-      record(*learner_rate(a.task, a.backend, batch, prioritized, a.updates, a.replay_size,
-                           a.learner_num_envs, trace=a.trace, candidate=candidate))
+      try:
+        record(*learner_rate(a.task, a.backend, batch, prioritized, a.updates, a.replay_size,
+                             a.learner_num_envs, trace=a.trace, candidate=candidate))
+      except Exception as e:  # noqa: BLE001 - recorded in the row
+        if candidate == "default":  # the baseline of every other row
+          raise
+        # A candidate the compiler rejects must not cost the candidates still to come.
+        record({"part": "learner", "candidate": candidate, "task": a.task, "batch": batch,
+                "error": f"{type(e).__name__}: {e}"})
   if a.breakdown:
     for batch in a.batch_sizes:
       record(breakdown(a.task, a.backend, batch, a.updates, a.replay_size,

@@ -14,10 +14,12 @@ import jax
 from harness.meta import device_info, git_commit, versions
 
 
-def timed(fn: Callable, *args, repeats: int = 3) -> tuple[float, float, Any]:
-  """(compile_s, best run_s, output) of jitted ``fn``; compilation is never in run_s."""
+def timed(fn: Callable, *args, repeats: int = 3,
+          compiler_options: dict[str, str] | None = None) -> tuple[float, float, Any]:
+  """(compile_s, best run_s, output) of jitted ``fn``, compiled with ``compiler_options``
+  (XLA debug options); compilation is never in run_s."""
   t = time.perf_counter()
-  compiled = jax.jit(fn).lower(*args).compile()
+  compiled = jax.jit(fn).lower(*args).compile(compiler_options)
   compile_s = time.perf_counter() - t
   out = jax.block_until_ready(compiled(*args))  # warm-up
   best = float("inf")

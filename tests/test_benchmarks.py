@@ -242,10 +242,13 @@ def test_candidates_compute_the_learners_maths(candidate, learner_step):
   """A learner step of each candidate that claims the learner's maths gives the learner's
   parameters, priorities and losses, from the same initial state and key (up to float
   rounding; the optimiser states' layouts may differ)."""
-  agent, overrides = bench_learner.CANDIDATES[candidate]
-  algo, state = _filled_toy(agent, **overrides)
+  c = bench_learner.CANDIDATES[candidate]
+  algo, state = _filled_toy(c.agent, **c.overrides)
   want, want_metrics = learner_step
-  got, got_metrics = jax.jit(algo._learner_step)(state, KEY)
+  # Compiled as bench-learner compiles it: an option XLA cannot parse fails here, on any
+  # backend (the CPU ignores GPU options, but still parses them).
+  step = jax.jit(algo._learner_step).lower(state, KEY).compile(c.compiler_options)
+  got, got_metrics = step(state, KEY)
   close = lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)
   jax.tree.map(close, got.params, want.params)
   close(got.replay.priority, want.replay.priority)
@@ -267,3 +270,21 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   assert [r["num_envs"] for r in rows] == [8] * 4 + [4] * 2
   assert not [r for r in rows if "error" in r]
   assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))
+
+
+def test_bench_learner_records_a_failed_candidate_and_goes_on(tmp_path, monkeypatch):
+  """A candidate the compiler rejects becomes an error row; the candidates after it still
+  run (on a GPU call, they are what the call was for)."""
+  monkeypatch.setattr(bench_learner, "_env", lambda task, backend: _toy_env())
+  bogus = bench_learner.Candidate(compiler_options={"xla_gpu_enable_command_buffer": "BOGUS"})
+  monkeypatch.setattr(bench_learner, "CANDIDATES", {
+      "default": bench_learner.Candidate(), "bogus": bogus,
+      "no_clip": bench_learner.CANDIDATES["no_clip"]})
+  out = tmp_path / "learner.json"
+  assert bench_learner.main(["--batch-sizes", "16", "--learner-num-envs", "8", "--replay-size",
+                             "16384", "--updates", "2", "--candidates", "--skip-loop",
+                             "--out", str(out)]) == 0
+  rows = json.loads(out.read_text())["rows"]
+  assert [(r["candidate"], "error" in r) for r in rows] == [
+      ("default", False), ("default", False), ("bogus", True), ("no_clip", False)]
+  assert "BOGUS" in rows[2]["error"]
