@@ -161,6 +161,9 @@ case $part in
   # Session 8: twelve failed starts again. s22: the candidates alone, for the last 500 s
   # (LIMIT=S for less).
   s22) candidates "${LIMIT:-240}" ;;
+  # Session 9: the candidates first (graph_while is new), then the mjx sims s18 had.
+  s23) candidates 300
+       sim mjx 170 cheetah_run humanoid_run ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -177,7 +180,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s22, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s23, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
