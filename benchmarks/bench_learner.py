@@ -25,7 +25,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from typing import Any
+from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
@@ -260,11 +260,13 @@ LOOP_SCOPES = ("sim", "policy", "insert", "sample", "gather", "update", "priorit
 """The named scopes of a D4PG iteration (tasks/env.py, algorithms/d4pg/learner.py)."""
 
 
-def loop_agent(task, backend, num_envs, replay_size, batch=None):
-  """(agent, config, full-table state) of the loop measurements; batch None: the task's."""
+def loop_agent(task, backend, num_envs, replay_size, batch=None, candidate="default"):
+  """(agent, config, full-table state) of the loop measurements, built as ``candidate``;
+  batch None: the task's."""
+  c = CANDIDATES[candidate]
   overrides = {} if batch is None else {"batch_size": batch}
-  return _filled_agent(_env(task, backend), num_envs=num_envs, replay_size=replay_size,
-                       **overrides)
+  return _filled_agent(_env(task, backend), c.agent, num_envs=num_envs,
+                       replay_size=replay_size, **overrides, **c.overrides)
 
 
 def _repeat(fn, iterations):
@@ -319,6 +321,27 @@ def loop_split(task, backend, agent, iterations) -> dict:
           "compile_s": round(sum(compiles.values()), 1)}
 
 
+def loop_candidate(task, backend, agent, iterations, candidate) -> dict:
+  """The fused iteration's env steps/s with ``agent`` built and compiled as ``candidate``,
+  to set beside the loop row measured just before it in the same call."""
+  algo, cfg, state = agent
+  compile_s, run_s, _ = timed(_repeat(algo.train_iteration, iterations), state, repeats=2,
+                              compiler_options=CANDIDATES[candidate].compiler_options)
+  return {"part": "loop_candidate", "candidate": candidate, "task": task, "backend": backend,
+          "num_envs": cfg.num_envs, "batch": cfg.batch_size,
+          "env_steps_per_s": round(iterations * algo.steps_per_iteration / run_s),
+          "compile_s": round(compile_s, 1)}
+
+
+def _or_error(row: dict, measure: Callable[[], list[dict]]) -> list[dict]:
+  """``measure()``'s rows, or ``row`` with the error it raised: a candidate that the compiler
+  rejects, or that fails on the device, must not cost the measurements still to come."""
+  try:
+    return measure()
+  except Exception as e:  # noqa: BLE001 - recorded in the row
+    return [{**row, "error": f"{type(e).__name__}: {e}"}]
+
+
 def main(argv=None) -> int:
   p = argparse.ArgumentParser(prog="bench-learner", description=__doc__.splitlines()[0])
   p.add_argument("--task", default="cartpole_swingup")
@@ -342,6 +365,10 @@ def main(argv=None) -> int:
   p.add_argument("--candidates", action="store_true",
                  help="also time each of CANDIDATES (ways to launch fewer kernels), "
                       "prioritized, at each batch size, after the learner as it is")
+  p.add_argument("--loop-candidates", nargs="*", default=[], choices=list(CANDIDATES)[1:],
+                 metavar="CANDIDATE",
+                 help="also time the loop's fused iteration as each of these CANDIDATES, "
+                      "after each loop split")
   p.add_argument("--breakdown", action="store_true",
                  help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
@@ -362,15 +389,13 @@ def main(argv=None) -> int:
   cells += [(True, c) for c in CANDIDATES if c != "default"] if a.candidates else []
   for batch in a.batch_sizes:
     for prioritized, candidate in cells:
-      try:
-        record(*learner_rate(a.task, a.backend, batch, prioritized, a.updates, a.replay_size,
-                             a.learner_num_envs, trace=a.trace, candidate=candidate))
-      except Exception as e:  # noqa: BLE001 - recorded in the row
-        if candidate == "default":  # the baseline of every other row
-          raise
-        # A candidate the compiler rejects must not cost the candidates still to come.
-        record({"part": "learner", "candidate": candidate, "task": a.task, "batch": batch,
-                "error": f"{type(e).__name__}: {e}"})
+      measure = lambda: learner_rate(a.task, a.backend, batch, prioritized, a.updates,
+                                     a.replay_size, a.learner_num_envs, trace=a.trace,
+                                     candidate=candidate)
+      # The default rows are every other row's baseline: their failure ends the run.
+      record(*(measure() if candidate == "default" else _or_error(
+          {"part": "learner", "candidate": candidate, "task": a.task, "batch": batch},
+          measure)))
   if a.breakdown:
     for batch in a.batch_sizes:
       record(breakdown(a.task, a.backend, batch, a.updates, a.replay_size,
@@ -378,10 +403,20 @@ def main(argv=None) -> int:
   if not a.skip_loop:
     for batch in a.loop_batch_sizes:
       for k in a.num_envs:
-        # One full table for both parts; the trace, last, donates it.
+        # One full table for every part of this cell; the trace, last, donates it.
         agent = loop_agent(a.task, a.backend, k, a.replay_size, batch)
-        for part in [loop_split] + ([loop_trace] if a.trace else []):
-          record(part(a.task, a.backend, agent, a.iterations))
+        record(loop_split(a.task, a.backend, agent, a.iterations))
+        for candidate in a.loop_candidates:
+          def measure():
+            c = CANDIDATES[candidate]
+            same = c.agent is D4PG and not c.overrides  # compiler options alone: same state
+            own = agent if same else loop_agent(a.task, a.backend, k, a.replay_size, batch,
+                                                candidate)
+            return [loop_candidate(a.task, a.backend, own, a.iterations, candidate)]
+          record(*_or_error({"part": "loop_candidate", "candidate": candidate, "task": a.task,
+                             "num_envs": k}, measure))
+        if a.trace:  # last: it donates the table
+          record(loop_trace(a.task, a.backend, agent, a.iterations))
   save()
   return 0
 

@@ -56,7 +56,8 @@ candidates() {  # candidates [LIMIT_S]
 }
 loop_traces() {
   timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-    --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
+    --num-envs 4096 1024 --iterations 3 --loop-candidates graph_while --trace \
+    --out "$out/loop.json" 2> "$out/loop.log"
   pack
 }
 

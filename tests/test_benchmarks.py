@@ -264,10 +264,12 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   out = tmp_path / "learner.json"
   assert bench_learner.main(["--batch-sizes", "16", "--num-envs", "4", "--learner-num-envs", "8",
                              "--replay-size", "16384", "--updates", "2", "--iterations", "1",
-                             "--trace", "--out", str(out)]) == 0
+                             "--loop-candidates", "graph_while", "--trace",
+                             "--out", str(out)]) == 0
   rows = json.loads(out.read_text())["rows"]
-  assert [r["part"] for r in rows] == ["learner", "learner_trace"] * 2 + ["loop", "loop_trace"]
-  assert [r["num_envs"] for r in rows] == [8] * 4 + [4] * 2
+  assert [r["part"] for r in rows] == (["learner", "learner_trace"] * 2
+                                       + ["loop", "loop_candidate", "loop_trace"])
+  assert [r["num_envs"] for r in rows] == [8] * 4 + [4] * 3
   assert not [r for r in rows if "error" in r]
   assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))
 
