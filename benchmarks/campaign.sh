@@ -34,9 +34,10 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
 }
 # The variant d4pg_b4096_lr3e-4 of sweeps/suite.toml, as overrides (also for D3PG and ablations).
 B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
-anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
+anchor() {  # anchor ALGO TASK MINUTES LIMIT_S (SEED=S for another seed than 0)
   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend mjx \
-    --minutes "$3" --out $runs --benchmark suite > "$out/brax_$1_$2.log" 2>&1
+    --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
+    > "$out/brax_$1_$2_seed${SEED:-0}.log" 2>&1
   pack
 }
 sim() {  # sim BACKEND LIMIT_S TASKS...
@@ -165,6 +166,10 @@ case $part in
   # Session 9: the candidates first (graph_while is new), then the mjx sims s18 had.
   s23) candidates 300
        sim mjx 170 cheetah_run humanoid_run ;;
+  # Issue 4 on cartpole_swingup with the spread over seeds: Brax PPO, one process per seed,
+  # and our PPO, 3 seeds in one program, 45 s of training each (Brax PPO reached 800 at 16 s).
+  s24) for seed in 0 1 2; do SEED=$seed anchor ppo cartpole_swingup 0.75 110; done
+       train ppo cartpole_swingup 0.75 130 ;;
   # The rest of issue 7's grid, all at the batch-4096 settings that reached 900 on walker_walk
   # (s6), so each comparison differs in one thing. s10: D4PG on three more tasks; s11 and s12:
   # the paper's ablations on walker_walk (stable) and cartpole_swingup (D4PG falls back
@@ -181,7 +186,7 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s23, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
