@@ -8,9 +8,10 @@
 set -u
 part=$1
 OUT_DIR=$2
-out=/tmp/campaign
+tmp=${CAMPAIGN_TMP:-/tmp}  # where logs and runs are written before they are packed
+out=$tmp/campaign
 mkdir -p "$out/runs" "$OUT_DIR"
-runs=/tmp/runs
+runs=$tmp/runs
 pack() {  # written aside and renamed: a pack cut off mid-write never replaces a whole one
   (cd $runs 2>/dev/null && find . -name '*.json' -o -name '*.jsonl' | tar cf - -T - | tar xf - -C "$out/runs")
   tar czf "$OUT_DIR/.results.$BASHPID.tgz" -C "$out" . && mv -f "$OUT_DIR/.results.$BASHPID.tgz" "$OUT_DIR/results.tgz"
