@@ -164,7 +164,8 @@ case $part in
   # Session 8: twelve failed starts again. s22: the candidates alone, for the last 500 s
   # (LIMIT=S for less).
   s22) candidates "${LIMIT:-240}" ;;
-  # Session 9: the candidates first (graph_while is new), then the mjx sims s18 had.
+  # Session 9: no machine (every start failed). Next: s23 (the candidates first: graph_while
+  # is new; then the mjx sims s18 had), s19 at once after it, s24, s7 (or s7s), s10-s14.
   s23) candidates 300
        sim mjx 170 cheetah_run humanoid_run ;;
   # Issue 4 on cartpole_swingup with the spread over seeds: Brax PPO, one process per seed,
