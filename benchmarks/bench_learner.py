@@ -322,11 +322,15 @@ def loop_split(task, backend, agent, iterations) -> dict:
 
 
 def loop_candidate(task, backend, agent, iterations, candidate) -> dict:
-  """The fused iteration's env steps/s with ``agent`` built and compiled as ``candidate``,
-  to set beside the loop row measured just before it in the same call."""
+  """The fused iteration's env steps/s built and compiled as ``candidate``, to set beside
+  the loop row that ``agent`` (the cell's) measured just before it in the same call."""
+  c = CANDIDATES[candidate]
   algo, cfg, state = agent
+  if c.agent is not D4PG or c.overrides:  # another learner: its own full table, same cell
+    algo, cfg, state = loop_agent(task, backend, cfg.num_envs, cfg.replay_size,
+                                  cfg.batch_size, candidate)
   compile_s, run_s, _ = timed(_repeat(algo.train_iteration, iterations), state, repeats=2,
-                              compiler_options=CANDIDATES[candidate].compiler_options)
+                              compiler_options=c.compiler_options)
   return {"part": "loop_candidate", "candidate": candidate, "task": task, "backend": backend,
           "num_envs": cfg.num_envs, "batch": cfg.batch_size,
           "env_steps_per_s": round(iterations * algo.steps_per_iteration / run_s),
@@ -392,10 +396,11 @@ def main(argv=None) -> int:
       measure = lambda: learner_rate(a.task, a.backend, batch, prioritized, a.updates,
                                      a.replay_size, a.learner_num_envs, trace=a.trace,
                                      candidate=candidate)
-      # The default rows are every other row's baseline: their failure ends the run.
-      record(*(measure() if candidate == "default" else _or_error(
-          {"part": "learner", "candidate": candidate, "task": a.task, "batch": batch},
-          measure)))
+      if candidate == "default":  # every other row's baseline: its failure ends the run
+        record(*measure())
+      else:
+        record(*_or_error({"part": "learner", "candidate": candidate, "task": a.task,
+                           "batch": batch}, measure))
   if a.breakdown:
     for batch in a.batch_sizes:
       record(breakdown(a.task, a.backend, batch, a.updates, a.replay_size,
@@ -407,14 +412,9 @@ def main(argv=None) -> int:
         agent = loop_agent(a.task, a.backend, k, a.replay_size, batch)
         record(loop_split(a.task, a.backend, agent, a.iterations))
         for candidate in a.loop_candidates:
-          def measure():
-            c = CANDIDATES[candidate]
-            same = c.agent is D4PG and not c.overrides  # compiler options alone: same state
-            own = agent if same else loop_agent(a.task, a.backend, k, a.replay_size, batch,
-                                                candidate)
-            return [loop_candidate(a.task, a.backend, own, a.iterations, candidate)]
-          record(*_or_error({"part": "loop_candidate", "candidate": candidate, "task": a.task,
-                             "num_envs": k}, measure))
+          record(*_or_error(
+              {"part": "loop_candidate", "candidate": candidate, "task": a.task, "num_envs": k},
+              lambda: [loop_candidate(a.task, a.backend, agent, a.iterations, candidate)]))
         if a.trace:  # last: it donates the table
           record(loop_trace(a.task, a.backend, agent, a.iterations))
   save()

@@ -256,17 +256,21 @@ def test_candidates_compute_the_learners_maths(candidate, learner_step):
   close(got_metrics["actor_loss"], want_metrics["actor_loss"])
 
 
-def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
-  """bench-learner end to end, on the toy env at toy sizes, traced: every measurement ends
-  as a row and no trace as an error row. A mistake that only running finds (session 6 left
-  a name undefined in the traced path) then costs CPU seconds here, not a GPU call."""
+def _toy_bench_learner(tmp_path, monkeypatch, *flags) -> list[dict]:
+  """The rows of bench-learner on the toy env, at toy sizes, with ``flags``."""
   monkeypatch.setattr(bench_learner, "_env", lambda task, backend: _toy_env())
   out = tmp_path / "learner.json"
-  assert bench_learner.main(["--batch-sizes", "16", "--num-envs", "4", "--learner-num-envs", "8",
-                             "--replay-size", "16384", "--updates", "2", "--iterations", "1",
-                             "--loop-candidates", "graph_while", "--trace",
-                             "--out", str(out)]) == 0
-  rows = json.loads(out.read_text())["rows"]
+  assert bench_learner.main(["--batch-sizes", "16", "--learner-num-envs", "8", "--replay-size",
+                             "16384", "--updates", "2", *flags, "--out", str(out)]) == 0
+  return json.loads(out.read_text())["rows"]
+
+
+def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
+  """bench-learner end to end, traced: every measurement ends as a row and no trace as an
+  error row. A mistake that only running finds (session 6 left a name undefined in the
+  traced path) then costs CPU seconds here, not a GPU call."""
+  rows = _toy_bench_learner(tmp_path, monkeypatch, "--num-envs", "4", "--iterations", "1",
+                            "--loop-candidates", "graph_while", "--trace")
   assert [r["part"] for r in rows] == (["learner", "learner_trace"] * 2
                                        + ["loop", "loop_candidate", "loop_trace"])
   assert [r["num_envs"] for r in rows] == [8] * 4 + [4] * 3
@@ -277,16 +281,11 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
 def test_bench_learner_records_a_failed_candidate_and_goes_on(tmp_path, monkeypatch):
   """A candidate the compiler rejects becomes an error row; the candidates after it still
   run (on a GPU call, they are what the call was for)."""
-  monkeypatch.setattr(bench_learner, "_env", lambda task, backend: _toy_env())
   bogus = bench_learner.Candidate(compiler_options={"xla_gpu_enable_command_buffer": "BOGUS"})
   monkeypatch.setattr(bench_learner, "CANDIDATES", {
       "default": bench_learner.Candidate(), "bogus": bogus,
       "no_clip": bench_learner.CANDIDATES["no_clip"]})
-  out = tmp_path / "learner.json"
-  assert bench_learner.main(["--batch-sizes", "16", "--learner-num-envs", "8", "--replay-size",
-                             "16384", "--updates", "2", "--candidates", "--skip-loop",
-                             "--out", str(out)]) == 0
-  rows = json.loads(out.read_text())["rows"]
+  rows = _toy_bench_learner(tmp_path, monkeypatch, "--candidates", "--skip-loop")
   assert [(r["candidate"], "error" in r) for r in rows] == [
       ("default", False), ("default", False), ("bogus", True), ("no_clip", False)]
   assert "BOGUS" in rows[2]["error"]
