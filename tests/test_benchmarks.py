@@ -270,12 +270,20 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   error row. A mistake that only running finds (session 6 left a name undefined in the
   traced path) then costs CPU seconds here, not a GPU call."""
   rows = _toy_bench_learner(tmp_path, monkeypatch, "--num-envs", "4", "--iterations", "1",
-                            "--loop-candidates", "graph_while", "--trace")
-  assert [r["part"] for r in rows] == (["learner", "learner_trace"] * 2
-                                       + ["loop", "loop_candidate", "loop_trace"])
-  assert [r["num_envs"] for r in rows] == [8] * 4 + [4] * 3
+                            "--loop-candidates", "graph_while", "stacked_forward", "--trace",
+                            "--breakdown")
+  assert [r["part"] for r in rows] == (["learner", "learner_trace"] * 2 + ["breakdown"]
+                                       + ["loop", "loop_candidate", "loop_candidate",
+                                          "loop_trace"])
   assert not [r for r in rows if "error" in r]
+  learner, breakdown, loop = rows[:4], rows[4], rows[5:]
+  assert [r["num_envs"] for r in learner + loop] == [8] * 4 + [4] * 4
+  # A candidate with its own learner class builds its own table for the same cell.
+  assert [r.get("candidate") for r in loop] == [None, "graph_while", "stacked_forward", None]
+  assert len({r["batch"] for r in loop}) == 1
   assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))
+  assert breakdown["step_kernels"] > 0
+  assert all(breakdown[f"{k}_ms"] > 0 for k in ("sample", "gather", "update", "step"))
 
 
 def test_bench_learner_records_a_failed_candidate_and_goes_on(tmp_path, monkeypatch):
