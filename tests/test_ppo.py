@@ -198,6 +198,33 @@ def test_dm_control_defaults_match_playground():
     assert got == want, spec.name
 
 
+def test_networks_initialise_as_brax_ppo():
+  """Layer by layer, our policy and value kernels have the shapes and the uniform range
+  (+-sqrt(3 / fan_in), LeCun) of Brax's ``make_ppo_networks`` at the same sizes: the largest
+  |w| of each is within 10 % of the bound (the smallest kernel has 64 draws: 0.9^64 ~ 1e-3
+  chance of a miss, for this fixed key none). At Acme's scale 1/3 every bound is 0.58x."""
+  brax_ppo = pytest.importorskip("brax.training.agents.ppo.networks")
+  from algorithms.ppo.networks import PolicyNetwork, ValueNetwork
+  obs_size, action_size, cfg = 5, 1, PPOConfig()
+  theirs = brax_ppo.make_ppo_networks(obs_size, action_size)
+  key, dummy = jax.random.PRNGKey(0), jnp.zeros((1, obs_size))
+  ours = {"policy": PolicyNetwork(action_size, cfg.policy_layer_sizes).init(key, dummy),
+          "value": ValueNetwork(cfg.value_layer_sizes).init(key, dummy)}
+  theirs = {"policy": theirs.policy_network.init(key), "value": theirs.value_network.init(key)}
+
+  def kernels(params):  # in depth order: the layer names (Dense_i, hidden_i) sort by i < 10
+    return [np.asarray(leaf) for path, leaf in jax.tree_util.tree_flatten_with_path(params)[0]
+            if "kernel" in jax.tree_util.keystr(path)]
+
+  for net in ("policy", "value"):
+    a, b = kernels(ours[net]), kernels(theirs[net])
+    assert [k.shape for k in a] == [k.shape for k in b], net
+    for k_ours, k_theirs in zip(a, b):
+      bound = math.sqrt(3.0 / k_ours.shape[0])
+      for k in (k_ours, k_theirs):
+        assert 0.9 * bound < np.abs(k).max() <= bound, (net, k.shape)
+
+
 # ---------------------------------------------------------------- on the MJX env
 
 # CI size: 128 envs x 80 steps per iteration (4 unrolls of 20), 8 minibatches x 4 epochs;

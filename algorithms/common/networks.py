@@ -29,13 +29,16 @@ class MLP(nn.Module):
   layer_norm: bool = True
   activation: str = "elu"
   activate_final: bool = True
+  kernel_scale: float = 1.0 / 3.0
+  """Variance scale s of the kernels, uniform with variance s / fan_in: Acme's 1/3 (as
+  PyTorch's default); 1 is LeCun uniform, Brax's."""
 
   @nn.compact
   def __call__(self, x: jax.Array) -> jax.Array:
     act = getattr(nn, self.activation)
+    init = nn.initializers.variance_scaling(self.kernel_scale, "fan_in", "uniform")
     for i, size in enumerate(self.layer_sizes):
-      x = nn.Dense(size, kernel_init=nn.initializers.variance_scaling(
-          1.0 / 3.0, "fan_in", "uniform"))(x)
+      x = nn.Dense(size, kernel_init=init)(x)
       last = i == len(self.layer_sizes) - 1
       if i == 0 and self.layer_norm:
         x = jnp.tanh(nn.LayerNorm()(x))

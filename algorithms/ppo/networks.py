@@ -34,6 +34,12 @@ from algorithms.common.networks import MLP, ObservationTorso
 
 Array = chex.Array
 
+BRAX_KERNEL_SCALE = 1.0
+"""Brax's ``make_ppo_networks`` initialises every kernel LeCun uniform (variance 1 / fan_in),
+three times the variance of the shared MLP's Acme default. At 1/3 the initial mean tanh(mu)
+of the 5-layer policy is ~0.06 of Brax's: the deterministic policy starts still, and an
+anchor comparison would start from a different network."""
+
 
 class PolicyNetwork(nn.Module):
   """x -> (mu, rho) [..., 2|A|]: Brax's policy MLP (hidden layers, then a linear output),
@@ -49,7 +55,8 @@ class PolicyNetwork(nn.Module):
     x = ObservationTorso(self.terrain_size, self.terrain_layers, layer_norm=False,
                          activation=self.activation)(obs)
     return MLP((*self.layer_sizes, 2 * self.action_size), layer_norm=False,
-               activation=self.activation, activate_final=False)(x)
+               activation=self.activation, activate_final=False,
+               kernel_scale=BRAX_KERNEL_SCALE)(x)
 
 
 class ValueNetwork(nn.Module):
@@ -64,7 +71,7 @@ class ValueNetwork(nn.Module):
     x = ObservationTorso(self.terrain_size, self.terrain_layers, layer_norm=False,
                          activation=self.activation)(obs)
     out = MLP((*self.layer_sizes, 1), layer_norm=False, activation=self.activation,
-              activate_final=False)(x)
+              activate_final=False, kernel_scale=BRAX_KERNEL_SCALE)(x)
     return jnp.squeeze(out, axis=-1)
 
 
