@@ -36,9 +36,10 @@ Array = chex.Array
 
 BRAX_KERNEL_SCALE = 1.0
 """Brax's ``make_ppo_networks`` initialises every kernel LeCun uniform (variance 1 / fan_in),
-three times the variance of the shared MLP's Acme default. At 1/3 the initial mean tanh(mu)
-of the 5-layer policy is ~0.06 of Brax's: the deterministic policy starts still, and an
-anchor comparison would start from a different network."""
+three times the variance of the shared MLP's Acme default. At 1/3 each layer's output is
+1/sqrt(3) of Brax's, about (1/sqrt(3))^5 ~ 0.06 through the policy's five: untrained, our
+deterministic policy scored 0.0 on cartpole_swingup where Brax's scored 27-55
+(``benchmarks/results/2026-12-17-cpu-ppo-anchor``)."""
 
 
 class PolicyNetwork(nn.Module):
