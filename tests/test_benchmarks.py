@@ -278,7 +278,7 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   assert not [r for r in rows if "error" in r]
   learner, breakdown, loop = rows[:4], rows[4], rows[5:]
   assert [r["num_envs"] for r in learner + loop] == [8] * 4 + [4] * 4
-  # A candidate with its own learner class builds its own table for the same cell.
+  # stacked_forward (its own learner class, so its own table) runs at the cell's batch.
   assert [r.get("candidate") for r in loop] == [None, "graph_while", "stacked_forward", None]
   assert len({r["batch"] for r in loop}) == 1
   assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))
