@@ -207,7 +207,10 @@ class _Recorder:
       logs.append_jsonl(self.path, {
           "actor_steps": line["actor_steps"], "learner_steps": None,
           "wall_clock_s": max(0.0, line["brax_walltime_s"] - compile_s),
-          "compile_s": compile_s, **{k: v for k, v in line.items() if k != "actor_steps"},
+          # Brax's progress reports let only the first epoch's compile be measured, so the
+          # anchor's compile_s is that alone: its reset's and evaluator's are not in it.
+          "compile_s": compile_s, "compile_step_s": compile_s,
+          **{k: v for k, v in line.items() if k != "actor_steps"},
           "updates_per_s": None if rate is None or per_step is None else rate * per_step})
     self.pending.clear()
 

@@ -140,18 +140,22 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
   eval_fn = jax.jit(jax.vmap(lambda p, k: evaluate(env, algo.policy, p, k, run.eval_envs),
                              axis_name=SEED_AXIS))
 
+  # Compile time is counted apart from training and evaluation: the init program (compiled
+  # and run once), the training iteration and the evaluation. The iteration's alone is
+  # logged too, as Brax's progress reports let the anchors measure only that one.
   t0 = time.perf_counter()
-  state = init(keys)
+  state = jax.block_until_ready(init(keys))
+  init_s = time.perf_counter() - t0
   start_iteration = 0
   if resume and all((d / checkpoint.FILE).is_file() for d in dirs):
     host, start_iteration = _load_group(dirs, layout.to_host(state))
     state = layout.place(host)
+  t0 = time.perf_counter()
   compiled = layout.dispatch(step.lower(state).compile())
-  compile_s = time.perf_counter() - t0
-  # Evaluation compiles on first use; its compile time is counted apart from eval_s.
-  t1 = time.perf_counter()
+  step_s = time.perf_counter() - t0
+  t0 = time.perf_counter()
   eval_compiled = eval_fn.lower(layout.local(jax.vmap(algo.policy_params)(state)), keys).compile()
-  compile_s += time.perf_counter() - t1
+  compile_s = init_s + step_s + time.perf_counter() - t0
 
   for d in dirs if main else ():
     status = logs.read_json(d / logs.META) if resume and (d / logs.META).exists() else None
@@ -162,7 +166,7 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
     logs.write_json_atomic(d / logs.META, meta)
 
   sink = tensorboard.TensorBoardSink(dirs, seeds) if run.tensorboard and main else None
-  loop = _Loop(exp, algo, layout, main, dirs, seeds, compiled, eval_compiled, compile_s,
+  loop = _Loop(exp, algo, layout, main, dirs, seeds, compiled, eval_compiled, compile_s, step_s,
                _fan_out(progress_fn, sink) if main else None)
   try:
     with _stop_on_signals() as stop:
@@ -202,6 +206,9 @@ class _Loop:
   step: Any
   eval_fn: Any
   compile_s: float
+  """Init, training iteration and evaluation, compiled (the init program also run once)."""
+  compile_step_s: float
+  """The training iteration's part of ``compile_s``."""
   progress_fn: ProgressFn | None
   wall_clock_s: float = 0.0
   eval_s: float = 0.0
@@ -305,6 +312,7 @@ class _Loop:
     for i, d in enumerate(self.dirs):
       line = {"actor_steps": int(steps), "learner_steps": int(learner[i]),
               "wall_clock_s": self.wall_clock_s, "compile_s": self.compile_s,
+              "compile_step_s": self.compile_step_s,
               "eval_s": self.eval_s,
               # null where no interval was timed (the initial evaluation line)
               "env_steps_per_s": rates.get("env_steps_per_s"),

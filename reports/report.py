@@ -134,14 +134,21 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
 
 
 def throughput_table(runs: Sequence[Run]) -> Table:
-  """Throughput averaged over each run's logging intervals, then over seeds."""
-  header = ["task", "variant", "env steps/s", "updates/s", "compile s", "device", "backend"]
+  """Throughput averaged over each run's logging intervals, then over seeds.
+
+  Compile time comes twice: all of a run's (init, training iteration, evaluation), and the
+  training iteration's alone, the one figure a Brax anchor has (both of its columns are
+  that); logs older than ``compile_step_s`` show "–" there.
+  """
+  header = ["task", "variant", "env steps/s", "updates/s", "compile s", "step compile s",
+            "device", "backend"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     env = _mean_of(mean_rate(r, "env_steps_per_s") for r in rs)
     upd = _mean_of(mean_rate(r, "updates_per_s") for r in rs)
     comp = _mean_of(r.last("compile_s") for r in rs)
-    rows.append([task, variant, _num(env, 0), _num(upd, 1), _num(comp, 1),
+    step = _mean_of(r.last("compile_step_s") for r in rs)
+    rows.append([task, variant, _num(env, 0), _num(upd, 1), _num(comp, 1), _num(step, 1),
                  _distinct(r.device for r in rs), _distinct(r.backend for r in rs)])
   return header, rows
 

@@ -54,6 +54,7 @@ def test_recorder_takes_compilation_out(tmp_path):
   assert [r["actor_steps"] for r in rows] == [0, 100, 200]
   # 21 s for the first 100 steps, 1 s per 100 steps after: 20 s of compilation.
   assert [r["compile_s"] for r in rows[1:]] == [pytest.approx(20.0)] * 2
+  assert [r["compile_step_s"] for r in rows[1:]] == [pytest.approx(20.0)] * 2  # all it knows
   assert [r["wall_clock_s"] for r in rows] == [0.0, pytest.approx(1.0), pytest.approx(2.0)]
   assert [r["eval_s"] for r in rows] == [2.0, 4.0, 6.0]  # Brax's eval walltime is cumulative
   assert rows[2]["eval_return_mean"] == 30.0 and rows[2]["brax_walltime_s"] == 22.0

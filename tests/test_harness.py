@@ -132,6 +132,7 @@ def test_random_baseline_end_to_end(random_run):
     assert all(k in r for k in logs.REQUIRED_FIELDS)
     assert r["learner_steps"] == 0  # nothing is learned
     assert r["compile_s"] == rows[0]["compile_s"] > 0
+    assert 0 < r["compile_step_s"] < r["compile_s"]  # init and evaluation compile too
     assert r["eval_return_count"] == 4
     assert 0.0 <= r["eval_return_mean"] <= 1000.0 and r["eval_return_std"] >= 0
   assert rows[0]["wall_clock_s"] == 0 and rows[0]["env_steps_per_s"] is None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import pathlib
 import subprocess
 import sys
@@ -199,6 +200,24 @@ def test_threshold_table(runs_root):
   assert d4pg[3:] == ["30.0", "150000", "2/3"]
   walker = next(r for r in rows if r[0] == "walker_walk")
   assert walker[3:] == ["20.0", "100000", "3/3"]
+
+
+def test_throughput_table_compile_columns(tmp_path):
+  """Compile time in all, and the training iteration's, averaged over seeds; a log older than
+  ``compile_step_s`` shows "–" for it."""
+  for seed in (0, 1):
+    d = make_run(tmp_path, f"new{seed}", seed=seed)
+    rows = [json.loads(line) for line in (d / "metrics.jsonl").read_text().splitlines()]
+    (d / "metrics.jsonl").write_text("".join(
+        json.dumps({**r, "compile_s": 5.0 + seed, "compile_step_s": 2.0 + 2 * seed}) + "\n"
+        for r in rows))
+  make_run(tmp_path, "old", variant="d3pg")
+  header, rows = report.throughput_table(load_runs([tmp_path]))
+  by_variant = {r[1]: dict(zip(header, r)) for r in rows}
+  assert by_variant["d4pg"]["compile s"] == "5.5"
+  assert by_variant["d4pg"]["step compile s"] == "3.0"
+  assert by_variant["d3pg"]["compile s"] == "5.0"
+  assert by_variant["d3pg"]["step compile s"] == "–"
 
 
 def test_return_at_time_table(tmp_path):
