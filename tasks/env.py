@@ -197,7 +197,7 @@ def make_env(spec: TaskSpec, backend: str) -> BatchedEnv:
         f"|X|={observation_size}; the spec says {spec.action_size}, {spec.observation_size}")
   # Jitted once per env: a program that steps the env (training, evaluation, a reset inside
   # a step) then reuses the per-env trace instead of tracing the physics again. Tracing MJX is
-  # seconds on a CPU (evaluating PPO on cartpole_swingup: 11 s to trace, 4 s with this); the
+  # seconds on a CPU (evaluating PPO on cartpole_swingup: 11 s to trace, 3-4 s with this); the
   # inner jit is inlined when compiled, so the programs run as before.
   return BatchedEnv(spec=spec, backend=backend, _reset_one=jax.jit(raw.reset),
                     _step_one=jax.jit(raw.step))
