@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import json
 import pathlib
 import subprocess
 import sys
@@ -21,8 +20,9 @@ CHROMIUM = pathlib.Path("/usr/bin/chromium")
 def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg", seed=0,
              returns=(100.0, 400.0, 800.0), steps_per_eval=50_000, secs_per_eval=10.0,
              status="finished", device="cpu", algo_config=None, benchmark="quick",
-             env_steps_per_s=5000.0):
-  """A run directory whose eval returns are ``returns`` at steps k*steps_per_eval, k>=1."""
+             env_steps_per_s=5000.0, fields=None):
+  """A run directory whose eval returns are ``returns`` at steps k*steps_per_eval, k>=1;
+  ``fields`` are added to (or override) every metrics line."""
   d = pathlib.Path(root) / name
   cfg = {"algo": algo, "variant": variant, "task": task, "backend": "mjx", "seed": seed,
          "benchmark": benchmark,
@@ -35,7 +35,7 @@ def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg"
   for k, ret in enumerate(returns, start=1):
     base = {"actor_steps": k * steps_per_eval, "learner_steps": k * 100,
             "wall_clock_s": k * secs_per_eval, "compile_s": 5.0, "eval_s": k * 1.0,
-            "env_steps_per_s": env_steps_per_s, "updates_per_s": 10.0}
+            "env_steps_per_s": env_steps_per_s, "updates_per_s": 10.0, **(fields or {})}
     append_jsonl(d / "metrics.jsonl", {**base, "train/critic_loss": 1.0})
     append_jsonl(d / "metrics.jsonl", {**base, "eval_return_mean": ret, "eval_return_std": 1.0,
                                        "eval_return_count": 10})
@@ -206,11 +206,8 @@ def test_throughput_table_compile_columns(tmp_path):
   """Compile time in all, and the training iteration's, averaged over seeds; a log older than
   ``compile_step_s`` shows "–" for it."""
   for seed in (0, 1):
-    d = make_run(tmp_path, f"new{seed}", seed=seed)
-    rows = [json.loads(line) for line in (d / "metrics.jsonl").read_text().splitlines()]
-    (d / "metrics.jsonl").write_text("".join(
-        json.dumps({**r, "compile_s": 5.0 + seed, "compile_step_s": 2.0 + 2 * seed}) + "\n"
-        for r in rows))
+    make_run(tmp_path, f"new{seed}", seed=seed,
+             fields={"compile_s": 5.0 + seed, "compile_step_s": 2.0 + 2 * seed})
   make_run(tmp_path, "old", variant="d3pg")
   header, rows = report.throughput_table(load_runs([tmp_path]))
   by_variant = {r[1]: dict(zip(header, r)) for r in rows}
