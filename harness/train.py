@@ -119,6 +119,12 @@ def _use_compile_cache(run: RunConfig) -> None:
   compilation_cache.reset_cache()  # JAX decides on its cache once, at the first compile
 
 
+def _timed(fn: Callable[[], Any]) -> tuple[Any, float]:
+  """``fn()`` and the seconds it took."""
+  t0 = time.perf_counter()
+  return fn(), time.perf_counter() - t0
+
+
 def _train_group(exp: Experiment, seeds: list[int], resume: bool,
                  progress_fn: ProgressFn | None) -> list[pathlib.Path]:
   run = exp.run
@@ -143,19 +149,15 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
   # Compile time is counted apart from training and evaluation: the init program (compiled
   # and run once), the training iteration and the evaluation. The iteration's alone is
   # logged too, as Brax's progress reports let the anchors measure only that one.
-  t0 = time.perf_counter()
-  state = jax.block_until_ready(init(keys))
-  init_s = time.perf_counter() - t0
+  state, init_s = _timed(lambda: jax.block_until_ready(init(keys)))
   start_iteration = 0
   if resume and all((d / checkpoint.FILE).is_file() for d in dirs):
     host, start_iteration = _load_group(dirs, layout.to_host(state))
     state = layout.place(host)
-  t0 = time.perf_counter()
-  compiled = layout.dispatch(step.lower(state).compile())
-  step_s = time.perf_counter() - t0
-  t0 = time.perf_counter()
-  eval_compiled = eval_fn.lower(layout.local(jax.vmap(algo.policy_params)(state)), keys).compile()
-  compile_s = init_s + step_s + time.perf_counter() - t0
+  compiled, step_s = _timed(lambda: layout.dispatch(step.lower(state).compile()))
+  eval_compiled, eval_s = _timed(lambda: eval_fn.lower(
+      layout.local(jax.vmap(algo.policy_params)(state)), keys).compile())
+  compile_s = init_s + step_s + eval_s
 
   for d in dirs if main else ():
     status = logs.read_json(d / logs.META) if resume and (d / logs.META).exists() else None
