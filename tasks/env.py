@@ -189,18 +189,19 @@ def make_env(spec: TaskSpec, backend: str) -> BatchedEnv:
     raw = _brax_env(spec)
   else:
     raw = _playground(spec, "jax" if backend == "mjx" else "warp")
-  # Abstractly: Brax's `observation_size` runs a real, unjitted reset (~30 s on CPU).
-  observation_size = jax.eval_shape(raw.reset, jax.random.PRNGKey(0)).obs.shape[-1]
-  if raw.action_size != spec.action_size or observation_size != spec.observation_size:
-    raise RuntimeError(
-        f"{spec.name} on {backend}: built env has |A|={raw.action_size}, "
-        f"|X|={observation_size}; the spec says {spec.action_size}, {spec.observation_size}")
   # Jitted once per env: a program that steps the env (training, evaluation, a reset inside
   # a step) then reuses the per-env trace instead of tracing the physics again. Tracing MJX is
   # seconds on a CPU (evaluating PPO on cartpole_swingup: 11 s to trace, 3-4 s with this); the
   # inner jit is inlined when compiled, so the programs run as before.
-  return BatchedEnv(spec=spec, backend=backend, _reset_one=jax.jit(raw.reset),
-                    _step_one=jax.jit(raw.step))
+  reset_one, step_one = jax.jit(raw.reset), jax.jit(raw.step)
+  # Abstractly, and through the jitted reset so its trace is the one the programs reuse:
+  # Brax's `observation_size` runs a real, unjitted reset (~30 s on CPU).
+  observation_size = jax.eval_shape(reset_one, jax.random.PRNGKey(0)).obs.shape[-1]
+  if raw.action_size != spec.action_size or observation_size != spec.observation_size:
+    raise RuntimeError(
+        f"{spec.name} on {backend}: built env has |A|={raw.action_size}, "
+        f"|X|={observation_size}; the spec says {spec.action_size}, {spec.observation_size}")
+  return BatchedEnv(spec=spec, backend=backend, _reset_one=reset_one, _step_one=step_one)
 
 
 def state_size(spec: TaskSpec, backend: str) -> int:
