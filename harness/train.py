@@ -154,10 +154,10 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
   if resume and all((d / checkpoint.FILE).is_file() for d in dirs):
     host, start_iteration = _load_group(dirs, layout.to_host(state))
     state = layout.place(host)
-  compiled, step_s = _timed(lambda: layout.dispatch(step.lower(state).compile()))
-  eval_compiled, eval_s = _timed(lambda: eval_fn.lower(
+  compiled, compile_step_s = _timed(lambda: layout.dispatch(step.lower(state).compile()))
+  eval_compiled, compile_eval_s = _timed(lambda: eval_fn.lower(
       layout.local(jax.vmap(algo.policy_params)(state)), keys).compile())
-  compile_s = init_s + step_s + eval_s
+  compile_s = init_s + compile_step_s + compile_eval_s
 
   for d in dirs if main else ():
     status = logs.read_json(d / logs.META) if resume and (d / logs.META).exists() else None
@@ -168,8 +168,8 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
     logs.write_json_atomic(d / logs.META, meta)
 
   sink = tensorboard.TensorBoardSink(dirs, seeds) if run.tensorboard and main else None
-  loop = _Loop(exp, algo, layout, main, dirs, seeds, compiled, eval_compiled, compile_s, step_s,
-               _fan_out(progress_fn, sink) if main else None)
+  loop = _Loop(exp, algo, layout, main, dirs, seeds, compiled, eval_compiled, compile_s,
+               compile_step_s, _fan_out(progress_fn, sink) if main else None)
   try:
     with _stop_on_signals() as stop:
       loop.run(state, start_iteration, stop)
