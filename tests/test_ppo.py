@@ -9,7 +9,7 @@ import pytest
 import rlax
 
 from algorithms.common import episodes, normalization, sharding
-from algorithms.ppo import losses
+from algorithms.ppo import losses, ppo
 from algorithms.ppo.networks import TanhNormal
 from algorithms.ppo.ppo import PPOConfig, build
 from algorithms.registry import get_algorithm
@@ -53,6 +53,41 @@ def test_gae_without_episode_ends_matches_rlax():
       0.8)[:, 0]
   theirs = rlax.truncated_generalized_advantage_estimation(r_t, discount, 0.8, values)
   np.testing.assert_allclose(ours, theirs, rtol=1e-5, atol=1e-6)
+
+
+def _rollout_with_episode_ends(num_steps, num_envs, episode_length, seed=0):
+  """Observations, terminations and truncations of a [T, K] rollout whose envs reset as
+  BatchedEnv's do: at a termination (probability 0.2 a step) or after L steps, from
+  episode counters that start anywhere in [0, L)."""
+  rng = np.random.default_rng(seed)
+  obs_tm1, obs_t = np.zeros((2, num_steps, num_envs, 2), np.float32)
+  termination, truncation = np.zeros((2, num_steps, num_envs), np.float32)
+  for k in range(num_envs):
+    x, step = rng.normal(size=2), rng.integers(episode_length)
+    for t in range(num_steps):
+      obs_tm1[t, k], obs_t[t, k] = x, rng.normal(size=2)
+      step += 1
+      termination[t, k] = rng.random() < 0.2
+      truncation[t, k] = step >= episode_length and not termination[t, k]
+      x = rng.normal(size=2) if termination[t, k] or truncation[t, k] else obs_t[t, k]
+      step = 0 if termination[t, k] or truncation[t, k] else step
+  return obs_tm1, obs_t, termination, truncation
+
+
+@pytest.mark.parametrize("episode_length", [1, 2, 3, 1000])  # 1: the two-pass branch
+def test_rollout_values_equal_two_passes_wherever_gae_reads_them(episode_length):
+  # Two seeds under jit and vmap, as the harness runs them, each with its own episode ends.
+  seeds = [_rollout_with_episode_ends(9, 4, episode_length, seed) for seed in (0, 1)]
+  obs_tm1, obs_t, termination, truncation = (np.stack(x) for x in zip(*seeds))
+  assert episode_length == 1000 or truncation[:, :-1].sum() >= 4
+  value_fn = lambda x: jnp.tanh(x) @ _f32([1.0, -2.0])
+  v_tm1, v_t = jax.jit(jax.vmap(lambda *a: ppo.rollout_values(value_fn, *a, episode_length)))(
+      obs_tm1, obs_t, truncation)
+  np.testing.assert_allclose(v_tm1, value_fn(obs_tm1), rtol=1e-6)
+  # After a termination V(x_t) meets a zero discount; everywhere else it must be exact.
+  alive = termination == 0
+  np.testing.assert_allclose(np.where(alive, v_t, 0.0), np.where(alive, value_fn(obs_t), 0.0),
+                             rtol=1e-6)
 
 
 # ---------------------------------------------------------------- losses

@@ -5,8 +5,8 @@ One ``train_iteration`` is one PPO iteration, a single pure program:
 1. act for ``rollout_length`` = unroll_length * num_unrolls steps in each of the K envs with
    the current stochastic policy (``lax.scan``), recording pre-squash actions and log pi_old;
 2. merge the rollout's observations into the running normaliser;
-3. compute V(x_tm1), V(x_t) (x_t the true next state) once, then GAE advantages and
-   lambda-returns over the whole rollout;
+3. compute V(x_tm1), V(x_t) (x_t the true next state) once (``rollout_values``: one pass,
+   not two), then GAE advantages and lambda-returns over the whole rollout;
 4. ``num_updates_per_batch`` epochs, each a fresh shuffle of the transitions into
    ``num_minibatches`` minibatches and one Adam step on each (nested ``lax.scan``).
 
@@ -317,9 +317,10 @@ class PPO(sharding.Sharded):
     """Advantages and lambda-returns of the rollout, flattened to transitions."""
     cfg = self.config
     obs_tm1 = normalization.normalize(obs_stats, rollout.obs)
-    obs_t = normalization.normalize(obs_stats, rollout.next_obs)
-    v_tm1 = self._value_net.apply(value_params, obs_tm1)
-    v_t = self._value_net.apply(value_params, obs_t)
+    value_fn = lambda obs: self._value_net.apply(
+        value_params, normalization.normalize(obs_stats, obs))
+    v_tm1, v_t = rollout_values(value_fn, rollout.obs, rollout.next_obs, rollout.truncation,
+                                self.env.spec.episode_length)
     not_terminated = 1.0 - rollout.termination
     not_done = not_terminated * (1.0 - rollout.truncation)
     advantages = losses.generalized_advantage_estimation(
@@ -391,6 +392,34 @@ class PPO(sharding.Sharded):
       return losses.normalize_advantages(advantages)
     mean, var = self.shards.mean(jnp.mean(advantages)), self.shards.var(advantages)
     return (advantages - mean) / (jnp.sqrt(var) + 1e-8)
+
+
+def rollout_values(value_fn, obs_tm1: jax.Array, obs_t: jax.Array, truncation: jax.Array,
+                   episode_length: int) -> tuple[jax.Array, jax.Array]:
+  """V(x_tm1) and V(x_t) of a time-major [T, K] rollout, from about T + 1 rows of value_fn
+  per env instead of 2T.
+
+  Within an env, x_t of step t is x_tm1 of step t + 1 unless the episode ended at t, so there
+  V(x_t) = V(x_tm1)[t + 1]; one pass over the T observations and the last x_t gives both.
+  Where the episode ended, x_tm1[t + 1] is the reset state. After a termination GAE
+  multiplies V(x_t) by a zero discount, so that value is harmless; after a truncation it
+  bootstraps from V(x_t) of the cut state, computed apart for those steps only. An env's
+  step count restarts at each reset and a truncation needs ``episode_length`` = L of them, so
+  steps 0 .. T-2 hold at most ceil((T - 1) / L) truncations per env: a fixed bound, hence a
+  fixed-size gather (``jnp.nonzero(..., size=)``) of at most K ceil((T - 1) / L) rows.
+  """
+  t, k = truncation.shape
+  chex.assert_shape([obs_tm1, obs_t], (t, k, None))
+  max_cuts = k * -(-(t - 1) // episode_length)
+  if max_cuts >= (t - 1) * k:  # short episodes: the gather would cost a whole pass
+    return value_fn(obs_tm1), value_fn(obs_t)
+  v = value_fn(jnp.concatenate([obs_tm1, obs_t[-1:]]))
+  v_tm1, v_t = v[:-1], v[1:]
+  cut = truncation[:-1].reshape(-1) > 0
+  (rows,) = jnp.nonzero(cut, size=max_cuts, fill_value=cut.size)  # cut.size: no cut, dropped
+  x_cut = obs_t[:-1].reshape((-1,) + obs_t.shape[2:])[jnp.minimum(rows, cut.size - 1)]
+  v_cut = v_t[:-1].reshape(-1).at[rows].set(value_fn(x_cut), mode="drop")
+  return v_tm1, jnp.concatenate([v_cut.reshape(t - 1, k), v_t[-1:]])
 
 
 def build(env: BatchedEnv, config: PPOConfig) -> PPO:
