@@ -411,7 +411,7 @@ def rollout_values(value_fn, obs_tm1: jax.Array, obs_t: jax.Array, truncation: j
   t, k = truncation.shape
   chex.assert_shape([obs_tm1, obs_t], (t, k, None))
   max_cuts = k * -(-(t - 1) // episode_length)
-  if max_cuts >= (t - 1) * k:  # short episodes: the gather would cost a whole pass
+  if max_cuts >= (t - 1) * k:  # L = 1 or T <= 2: the gather would be a whole pass
     return value_fn(obs_tm1), value_fn(obs_t)
   v = value_fn(jnp.concatenate([obs_tm1, obs_t[-1:]]))
   v_tm1, v_t = v[:-1], v[1:]
