@@ -69,8 +69,9 @@ def _rollout_with_episode_ends(num_steps, num_envs, episode_length, seed=0):
       step += 1
       termination[t, k] = rng.random() < 0.2
       truncation[t, k] = step >= episode_length and not termination[t, k]
-      x = rng.normal(size=2) if termination[t, k] or truncation[t, k] else obs_t[t, k]
-      step = 0 if termination[t, k] or truncation[t, k] else step
+      x = obs_t[t, k]
+      if termination[t, k] or truncation[t, k]:
+        x, step = rng.normal(size=2), 0
   return obs_tm1, obs_t, termination, truncation
 
 

@@ -317,10 +317,9 @@ class PPO(sharding.Sharded):
     """Advantages and lambda-returns of the rollout, flattened to transitions."""
     cfg = self.config
     obs_tm1 = normalization.normalize(obs_stats, rollout.obs)
-    value_fn = lambda obs: self._value_net.apply(
-        value_params, normalization.normalize(obs_stats, obs))
-    v_tm1, v_t = rollout_values(value_fn, rollout.obs, rollout.next_obs, rollout.truncation,
-                                self.env.spec.episode_length)
+    obs_t = normalization.normalize(obs_stats, rollout.next_obs)
+    v_tm1, v_t = rollout_values(lambda x: self._value_net.apply(value_params, x), obs_tm1,
+                                obs_t, rollout.truncation, self.env.spec.episode_length)
     not_terminated = 1.0 - rollout.termination
     not_done = not_terminated * (1.0 - rollout.truncation)
     advantages = losses.generalized_advantage_estimation(

@@ -25,8 +25,11 @@ ppo.rollout_values = one_pass
 times = {name: [] for name in programs}
 for _ in range(12):
   for name, program in programs.items():
-    t = time.perf_counter(); jax.block_until_ready(program(state)); times[name].append(time.perf_counter() - t)
+    t = time.perf_counter()
+    jax.block_until_ready(program(state))
+    times[name].append(time.perf_counter() - t)
 for name, ts in times.items():
   ts = sorted(ts)
-  print(f"{name}: median {ts[len(ts) // 2] * 1e3:.0f} ms, best {ts[0] * 1e3:.0f} ms, "
-        f"{cfg.num_envs * cfg.rollout_length / ts[len(ts) // 2]:.0f} env steps/s at the median", flush=True)
+  median = ts[len(ts) // 2]
+  print(f"{name}: median {median * 1e3:.0f} ms, best {ts[0] * 1e3:.0f} ms, "
+        f"{cfg.num_envs * cfg.rollout_length / median:.0f} env steps/s at the median", flush=True)
