@@ -104,7 +104,7 @@ class BatchedEnv:
 
   def _step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
     action = jnp.clip(action, -1.0, 1.0)
-    physics = jax.vmap(self._step_one)(state.physics, action)
+    physics = _vmap_envs(self._step_one, self.backend != "warp")(state.physics, action)
     reward = physics.reward.astype(jnp.float32)
     finite = jnp.all(jnp.isfinite(physics.obs), axis=-1) & jnp.isfinite(reward)
     obs = jnp.where(finite[:, None], physics.obs, 0.0)
@@ -139,6 +139,38 @@ class BatchedEnv:
     return EnvState(physics=physics, obs=physics.obs,
                     episode_step=(state.episode_step * keep).astype(jnp.int32),
                     episode_return=state.episode_return * keep, key=key)
+
+
+def _vmap_envs(fn: Callable, merge_outer: bool) -> Callable:
+  """``jax.vmap(fn)`` over the leading (env) axis; with ``merge_outer``, an outer vmap (seeds)
+  is merged into that axis, so S seeds of K envs step as S K envs, not as K envs S times.
+
+  Why: XLA compiles the physics with two batch axes into a slower program than with their
+  product; one seed of 128 walker_walk envs on MJX stepped 1.4x slower on a CPU under the
+  harness's vmap over seeds than without it (``benchmarks/results/2026-12-18-cpu-s17``).
+  Envs are independent, so merging them changes nothing but the layout. Not for MuJoCo Warp:
+  some of its buffers are shared by all worlds (``_reset_done``), not per env.
+  """
+  if not merge_outer:
+    return jax.vmap(fn)
+
+  @jax.custom_batching.custom_vmap
+  def over_envs(*args):
+    return jax.vmap(fn)(*args)
+
+  @over_envs.def_vmap
+  def merged(axis_size, in_batched, *args):
+    args = jax.tree.map(
+        lambda x, batched: x if batched else jnp.broadcast_to(x, (axis_size,) + x.shape),
+        args, tuple(in_batched))
+    # Explicit sizes: a zero-size leaf (an empty contact buffer) has no -1 to infer.
+    flat = jax.tree.map(lambda x: x.reshape((x.shape[0] * x.shape[1],) + x.shape[2:]), args)
+    out = over_envs(*flat)  # an outer vmap of its own merges in the same way
+    out = jax.tree.map(lambda x: x.reshape((axis_size, x.shape[0] // axis_size) + x.shape[1:]),
+                       out)
+    return out, jax.tree.map(lambda _: True, out)
+
+  return over_envs
 
 
 def _playground(spec: TaskSpec, impl: str):

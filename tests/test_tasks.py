@@ -293,6 +293,31 @@ def test_seeds_vmapped_keep_the_reset_a_cond_and_their_own_streams():
   assert "cond[" in jaxpr
 
 
+def test_seeds_vmapped_step_their_envs_as_one_batch():
+  """Under vmaps over seeds the physics steps all S K envs as one batch of S K (two batch axes
+  compile slower, ``tasks.env._vmap_envs``) and each env as it steps alone: with an action
+  that the seeds share (unbatched), and under two nested vmaps."""
+  env = _toy_env()
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in range(4)])
+  state = jax.vmap(lambda k: env.reset(k, 3))(keys)  # [4 seeds, 3 envs]
+  for _ in range(3):  # some envs mid-episode, so every field differs across envs
+    state, _ = jax.vmap(env.step, in_axes=(0, None))(state, jnp.zeros((3, 1)))
+  action = jnp.array([[-1.0], [0.0], [1.0]])
+  step = jax.vmap(env.step, in_axes=(0, None), axis_name=SEED_AXIS)
+
+  together = step(state, action)
+  for s in range(4):
+    alone = env.step(jax.tree.map(lambda x: x[s], state), action)
+    for a, b in zip(jax.tree.leaves(alone), jax.tree.leaves(together)):
+      np.testing.assert_array_equal(a, b[s])
+  nested = jax.vmap(step, in_axes=(0, None))(
+      jax.tree.map(lambda x: x.reshape((2, 2) + x.shape[1:]), state), action)
+  for a, b in zip(jax.tree.leaves(together), jax.tree.leaves(nested)):
+    np.testing.assert_array_equal(a, b.reshape(a.shape))
+  # The toy's observation [t, horizon], stepped for 4 x 3 envs at once:
+  assert "f32[12,2]" in str(jax.make_jaxpr(step)(state, action))
+
+
 def test_a_physics_blow_up_ends_the_episode_with_finite_outputs():
   """Env 1 blows up (NaN observation, inf reward) at its third step: that step is a
   termination with a zeroed observation and reward 0, counted in ``nonfinite``; the env is
