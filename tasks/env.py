@@ -17,6 +17,7 @@ some env is done (``lax.cond`` over the batch), which for DM Control is once per
 Under ``jax.vmap`` a batched predicate would turn that ``cond`` into a ``select`` that
 computes the reset on every step; a vmap over seeds named ``SEED_AXIS`` keeps it a ``cond``
 (decided over all seeds, each seed's own envs and RNG untouched unless they are done).
+Under any vmap, mjx and brax step all the seeds' envs as one batch of S K (``_vmap_envs``).
 """
 
 from __future__ import annotations

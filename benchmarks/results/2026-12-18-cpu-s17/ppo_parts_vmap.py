@@ -2,7 +2,7 @@
 # unvmapped and vmapped over a seed axis of one seed, timed alternately. From the repo root:
 #   python benchmarks/results/2026-12-18-cpu-s17/ppo_parts_vmap.py TASK RUNS
 import dataclasses, statistics, sys, time
-import jax, jax.numpy as jnp
+import jax
 from algorithms.common import normalization
 from algorithms.ppo.ppo import PPOConfig, build
 from tasks.env import SEED_AXIS, make_env
