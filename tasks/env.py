@@ -17,7 +17,8 @@ some env is done (``lax.cond`` over the batch), which for DM Control is once per
 Under ``jax.vmap`` a batched predicate would turn that ``cond`` into a ``select`` that
 computes the reset on every step; a vmap over seeds named ``SEED_AXIS`` keeps it a ``cond``
 (decided over all seeds, each seed's own envs and RNG untouched unless they are done).
-Under any vmap, mjx and brax step all the seeds' envs as one batch of S K (``_vmap_envs``).
+Under any vmap, mjx and brax reset and step all the seeds' envs as one batch of S K
+(``_vmap_envs``).
 """
 
 from __future__ import annotations
@@ -91,9 +92,14 @@ class BatchedEnv:
   _reset_one: Callable = flax.struct.field(pytree_node=False)
   _step_one: Callable = flax.struct.field(pytree_node=False)
 
+  def _over_envs(self, fn: Callable) -> Callable:
+    # MuJoCo Warp keeps some buffers shared by all worlds (see `_reset_done`), so its seeds
+    # and envs stay two axes; every other backend's are one batch.
+    return _vmap_envs(fn, merge_outer=self.backend != "warp")
+
   def reset(self, key: jax.Array, num_envs: int) -> EnvState:
     key, sub = jax.random.split(key)
-    physics = jax.vmap(self._reset_one)(jax.random.split(sub, num_envs))
+    physics = self._over_envs(self._reset_one)(jax.random.split(sub, num_envs))
     return EnvState(physics=physics, obs=physics.obs,
                     episode_step=jnp.zeros(num_envs, jnp.int32),
                     episode_return=jnp.zeros(num_envs, jnp.float32), key=key)
@@ -105,7 +111,7 @@ class BatchedEnv:
 
   def _step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
     action = jnp.clip(action, -1.0, 1.0)
-    physics = _vmap_envs(self._step_one, self.backend != "warp")(state.physics, action)
+    physics = self._over_envs(self._step_one)(state.physics, action)
     reward = physics.reward.astype(jnp.float32)
     finite = jnp.all(jnp.isfinite(physics.obs), axis=-1) & jnp.isfinite(reward)
     obs = jnp.where(finite[:, None], physics.obs, 0.0)
@@ -129,7 +135,7 @@ class BatchedEnv:
     key, sub = jax.random.split(state.key)
     # Another seed's done must not advance this seed's RNG: a seed's stream is its own.
     key = jnp.where(jnp.any(done > 0), key, state.key)
-    fresh = jax.vmap(self._reset_one)(jax.random.split(sub, done.shape[0]))
+    fresh = self._over_envs(self._reset_one)(jax.random.split(sub, done.shape[0]))
     # The backend's `done` flag must be cleared too: Brax's State carries it.
     def where(new, old):
       if old.shape[:1] != done.shape:  # not per env: MuJoCo Warp's contact buffers are

@@ -294,12 +294,17 @@ def test_seeds_vmapped_keep_the_reset_a_cond_and_their_own_streams():
 
 
 def test_seeds_vmapped_step_their_envs_as_one_batch():
-  """Under vmaps over seeds the physics steps all S K envs as one batch of S K (two batch axes
-  compile slower, ``tasks.env._vmap_envs``) and each env as it steps alone: with an action
-  that the seeds share (unbatched), and under two nested vmaps."""
+  """Under vmaps over seeds the physics resets and steps all S K envs as one batch of S K (two
+  batch axes compile slower, ``tasks.env._vmap_envs``) and each env as it does alone: with an
+  action that the seeds share (unbatched), and under two nested vmaps."""
   env = _toy_env()
   keys = jnp.stack([jax.random.PRNGKey(s) for s in range(4)])
-  state = jax.vmap(lambda k: env.reset(k, 3))(keys)  # [4 seeds, 3 envs]
+  reset = jax.vmap(lambda k: env.reset(k, 3))
+  state = reset(keys)  # [4 seeds, 3 envs]
+  for s in range(4):
+    for a, b in zip(jax.tree.leaves(env.reset(keys[s], 3)), jax.tree.leaves(state)):
+      np.testing.assert_array_equal(a, b[s])
+  assert "f32[12,2]" in str(jax.make_jaxpr(reset)(keys))
   for _ in range(3):  # some envs mid-episode, so every field differs across envs
     state, _ = jax.vmap(env.step, in_axes=(0, None))(state, jnp.zeros((3, 1)))
   action = jnp.array([[-1.0], [0.0], [1.0]])
