@@ -8,8 +8,14 @@
 The run is written in this project's log format (config.json, meta.json, metrics.jsonl; algo
 ``brax_ppo`` / ``brax_sac``), so ``d4pg-bench report`` plots it beside D4PG and our PPO.
 
-Two things Brax does differently are mended here, and nowhere else:
+Three things Brax does differently are mended here, and nowhere else:
 
+* Brax's trainers evaluate the stochastic policy unless ``deterministic_eval`` is set, and
+  Playground's configs leave it unset. Our harness evaluates without exploration noise (the
+  paper's protocol), so the anchors do too: ``playground_config`` sets it, and
+  ``--set deterministic_eval=False`` gives Brax's default back. Untrained, the two protocols
+  differ by more than the spread over seeds: on walker_walk Brax's policy scored 33-35
+  stochastic and 16-26 deterministic (``benchmarks/results/2026-12-18-cpu-s18``).
 * brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed.
   ``_shim_device_put_replicated`` puts it back, built from ``jax.sharding``, for the duration
   of the run only.
@@ -82,6 +88,7 @@ def playground_config(algo: str, source_name: str, overrides: dict[str, Any]):
   from mujoco_playground.config import dm_control_suite_params as params
   make = params.brax_ppo_config if algo == "ppo" else params.brax_sac_config
   config = make(source_name)
+  config["deterministic_eval"] = True  # the harness's protocol (module docstring)
   valid = set(config.keys()) | set(inspect.signature(_train_module(algo).train).parameters)
   for key, value in overrides.items():
     choose(f"brax {algo} setting", key, valid - {"environment", "eval_env", "progress_fn"})
