@@ -14,8 +14,8 @@ Three things Brax does differently are mended here, and nowhere else:
   Playground's configs leave it unset. Our harness evaluates without exploration noise (the
   paper's protocol), so the anchors do too: ``playground_config`` sets it, and
   ``--set deterministic_eval=False`` gives Brax's default back. Untrained, the two protocols
-  differ by more than the spread over seeds: on walker_walk Brax's policy scored 33-35
-  stochastic and 16-26 deterministic (``benchmarks/results/2026-12-18-cpu-s18``).
+  differ by more than the spread over seeds: on walker_walk Brax's policy scored 29-35
+  stochastic and 16-26 deterministic, 5 init seeds (``benchmarks/results/2026-12-18-cpu-s18``).
 * brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed.
   ``_shim_device_put_replicated`` puts it back, built from ``jax.sharding``, for the duration
   of the run only.
