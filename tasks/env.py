@@ -93,8 +93,7 @@ class BatchedEnv:
   _step_one: Callable = flax.struct.field(pytree_node=False)
 
   def _over_envs(self, fn: Callable) -> Callable:
-    # MuJoCo Warp keeps some buffers shared by all worlds (see `_reset_done`), so its seeds
-    # and envs stay two axes; every other backend's are one batch.
+    # The one place that decides which backends merge seeds into the env batch (`_vmap_envs`).
     return _vmap_envs(fn, merge_outer=self.backend != "warp")
 
   def reset(self, key: jax.Array, num_envs: int) -> EnvState:

@@ -92,9 +92,9 @@ def test_overrides_and_bad_settings():
   config = anchor_brax.playground_config("ppo", "CartpoleSwingup", {"num_envs": 64})
   assert config.num_envs == 64 and config.num_minibatches == 32  # Playground's value kept
   for algo in ("ppo", "sac"):  # evaluated as the harness does: no exploration noise
-    assert anchor_brax.playground_config(algo, "CartpoleSwingup", {}).deterministic_eval
-    assert "deterministic_eval" in anchor_brax._trainer(
-        algo, anchor_brax.playground_config(algo, "CartpoleSwingup", {}))[0].keywords
+    default = anchor_brax.playground_config(algo, "CartpoleSwingup", {})
+    assert default.deterministic_eval
+    assert "deterministic_eval" in anchor_brax._trainer(algo, default)[0].keywords
   stochastic = anchor_brax.playground_config("ppo", "CartpoleSwingup",
                                              {"deterministic_eval": False})
   assert stochastic.deterministic_eval is False  # Brax's default, on request
