@@ -24,14 +24,6 @@ import nox
 nox.options.sessions = ["tests"]
 nox.options.reuse_existing_virtualenvs = True
 
-# CPU-sized D4PG settings for the quickstart: the paper's algorithm, fewer actors and a
-# smaller table so that it learns in minutes on two cores.
-_QUICK_D4PG = ["--num-envs", "32", "--unroll-length", "4", "--replay-size", "100000",
-               "--min-replay-size", "1000", "--replay-ratio", "8", "--batch-size", "128",
-               "--actor-lr", "3e-4", "--critic-lr", "3e-4"]
-_QUICK_PPO = ["--num-envs", "128", "--unroll-length", "20", "--batch-size", "64",
-              "--num-minibatches", "8", "--num-updates-per-batch", "4"]
-
 
 @nox.session
 def tests(session):
@@ -48,12 +40,12 @@ def quickstart(session):
   session.install("-e", ".")
   out = session.posargs[0] if session.posargs else "runs/quickstart"
   session.run("d4pg-bench", "tasks")
-  common = ["--task", "cartpole_swingup", "--backend", "mjx", "--out", out,
-            "--benchmark", "quick", "--eval-every", "20000"]
-  session.run("d4pg-bench", "train", "--algo", "d4pg", "--env-steps", "160000", *common,
-              *_QUICK_D4PG)
-  session.run("d4pg-bench", "train", "--algo", "ppo", "--env-steps", "600000", *common,
-              *_QUICK_PPO)
+  # bench-quick's variants (sweeps/quick.toml: CPU-sized D4PG and PPO), one seed each and a
+  # shorter PPO budget, so that the quickstart ends in minutes.
+  common = ["--out", out, "--seeds", "1"]
+  session.run("d4pg-bench", "train", "--variant", "sweeps/quick.toml:d4pg", *common)
+  session.run("d4pg-bench", "train", "--variant", "sweeps/quick.toml:ppo", "--env-steps",
+              "600000", *common)
   session.run("d4pg-bench", "report", out, "-o", f"{out}/report")
   session.log(f"open {out}/report/index.html")
 

@@ -71,39 +71,75 @@ def _peek(argv: Sequence[str], flag: str, default: str) -> str:
   return default
 
 
+def _pop(argv: Sequence[str], flag: str) -> tuple[list[str], str]:
+  """argv without ``--flag X`` / ``--flag=X``, and X ("" if absent)."""
+  rest, value, i = [], "", 0
+  while i < len(argv):
+    a = argv[i]
+    if a == flag and i + 1 < len(argv):
+      value, i = argv[i + 1], i + 1
+    elif a.startswith(flag + "="):
+      value = a.split("=", 1)[1]
+    else:
+      rest.append(a)
+    i += 1
+  return rest, value
+
+
+_TRAIN_DESCRIPTION = """Train an algorithm on a task. Algorithm defaults are resolved for the
+chosen task before these flags apply. --variant SPEC.toml:NAME starts instead from a sweep
+variant's settings (e.g. --variant sweeps/quick.toml:d4pg), which these flags then override."""
+
+
 def train_main(argv: Sequence[str]) -> int:
+  resume = _peek(argv, "--resume", "")
+  if resume:
+    return _fail(lambda: _resume(resume, _resume_overrides(argv)))
+  try:
+    exp = parse_train(argv)
+  except ValueError as e:  # unknown choice, a bad spec, a config's own check
+    print(f"d4pg-bench: error: {e}", file=sys.stderr)
+    return 2
+  return _fail(lambda: _train(exp.run, exp.algo_config))
+
+
+def parse_train(argv: Sequence[str]):
+  """The experiment ``d4pg-bench train ARGV`` runs (a ``harness.train.Experiment``).
+
+  Defaults come from ``--variant`` when given, else from ``RunConfig`` and the algorithm's
+  defaults for the task; the other flags override them.
+  """
   import tyro
 
   from algorithms.registry import get_algorithm
   from harness.config import RunConfig
+  from harness.train import Experiment
   from tasks import get_task
 
-  resume = _peek(argv, "--resume", "")
-  if resume:
-    return _fail(lambda: _resume(resume, _resume_overrides(argv)))
-  defaults = RunConfig()
-  algo, task = _peek(argv, "--algo", defaults.algo), _peek(argv, "--task", defaults.task)
-  try:
-    entry, spec = get_algorithm(algo), get_task(task)
-    algo_defaults = entry.defaults(spec)
-  except ValueError as e:
-    print(f"d4pg-bench: error: {e}", file=sys.stderr)
-    return 2
+  argv, variant = _pop(argv, "--variant")
+  algo, task = _peek(argv, "--algo", ""), _peek(argv, "--task", "")
+  if variant:
+    from harness.sweep import variant_experiment
+    base = variant_experiment(variant, task or None, _peek(argv, "--backend", "") or None)
+    if algo and algo != base.run.algo:
+      raise ValueError(f"--algo {algo} contradicts --variant {variant}, whose algorithm is "
+                       f"{base.run.algo}; drop one of them")
+    run, algo_config = base.run, base.algo_config
+  else:
+    run = RunConfig()
+    run = dataclasses.replace(run, algo=algo or run.algo, task=task or run.task)
+    algo_config = get_algorithm(run.algo).defaults(get_task(run.task))
+  entry = get_algorithm(run.algo)
 
   # Built at run time: the algorithm's config class depends on --algo.
   TrainArgs = dataclasses.make_dataclass(
       "TrainArgs", [("run", RunConfig), ("algo_config", entry.config_cls)], frozen=True)
-
-  try:
-    with _one_line_config_errors():
-      args = tyro.cli(TrainArgs, args=list(argv), prog="d4pg-bench train",
-                      default=TrainArgs(run=dataclasses.replace(defaults, algo=algo, task=task),
-                                        algo_config=algo_defaults),
-                      config=(tyro.conf.OmitArgPrefixes,))
-  except ValueError as e:  # a config's own check (e.g. v_min >= v_max)
-    print(f"d4pg-bench: error: {e}", file=sys.stderr)
-    return 2
-  return _fail(lambda: _train(args.run, args.algo_config))
+  with _one_line_config_errors():
+    args = tyro.cli(TrainArgs, args=list(argv), prog="d4pg-bench train",
+                    description=_TRAIN_DESCRIPTION,
+                    default=TrainArgs(run=run, algo_config=algo_config),
+                    config=(tyro.conf.OmitArgPrefixes,))
+  return Experiment(run=args.run, algo_config=args.algo_config)
 
 
 def _one_line_config_errors():

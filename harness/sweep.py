@@ -82,10 +82,6 @@ def _run_config(sweep: dict, variant: dict, task: str, backend: str, out: str) -
 
 def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> list[Cell]:
   """Validates the whole spec and returns its cells; any problem is one SpecError."""
-  from harness.train import Experiment
-  from tasks.registry import check_backend
-  from tasks import get_task
-
   _check_keys(source, spec, {"sweep", "variant"})
   sweep = spec.get("sweep")
   _check_keys(f"{source}: [sweep]", sweep, _SWEEP_KEYS)
@@ -97,28 +93,73 @@ def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> lis
   variants = spec.get("variant", [])
   if not isinstance(variants, list) or not variants:
     raise SpecError(f"{source}: needs at least one [[variant]]")
-  out = out or sweep.get("out", f"runs/{sweep['name']}")
+  out = out or _default_out(sweep)
 
   combos = [(t, b, v) for t in sweep["tasks"] for b in sweep["backends"] for v in variants]
   cells, seen = [], set()
   for i, (task, backend, variant) in enumerate(combos, start=1):
-    where = f"{source}: [[variant]] '{variant.get('name', '?')}'"
-    try:
-      _check_keys(where, variant, _VARIANT_KEYS)
-      if "algo" not in variant:
-        raise SpecError(f"{where}: missing key 'algo'")
-      check_backend(get_task(task), backend)
-      config = _algo_config(where, variant["algo"], task, variant.get("config", {}))
-      run = _run_config(sweep, variant, task, backend, out)
-    except SpecError:
-      raise
-    except (ValueError, TypeError) as e:
-      raise SpecError(f"{where} on {task} {backend}: {e}") from None
-    if run.run_name(run.seed) in seen:
-      raise SpecError(f"{where}: variant name used twice")
-    seen.add(run.run_name(run.seed))
-    cells.append(Cell(index=i, total=len(combos), exp=Experiment(run=run, algo_config=config)))
+    exp = _experiment(source, sweep, variant, task, backend, out)
+    if exp.run.run_name(exp.run.seed) in seen:
+      raise SpecError(f"{_where(source, variant)}: variant name used twice")
+    seen.add(exp.run.run_name(exp.run.seed))
+    cells.append(Cell(index=i, total=len(combos), exp=exp))
   return cells
+
+
+def _default_out(sweep: dict) -> str:
+  return sweep.get("out", f"runs/{sweep['name']}")
+
+
+def _where(source: str, variant: Any) -> str:
+  name = variant.get("name", "?") if isinstance(variant, dict) else "?"
+  return f"{source}: [[variant]] '{name}'"
+
+
+def _experiment(source: str, sweep: dict, variant: Any, task: str, backend: str, out: str):
+  """One variant on one task and backend: the experiment its grid cell runs."""
+  from harness.train import Experiment
+  from tasks import get_task
+  from tasks.registry import check_backend
+  where = _where(source, variant)
+  try:
+    _check_keys(where, variant, _VARIANT_KEYS)
+    if "algo" not in variant:
+      raise SpecError(f"{where}: missing key 'algo'")
+    check_backend(get_task(task), backend)
+    config = _algo_config(where, variant["algo"], task, variant.get("config", {}))
+    run = _run_config(sweep, variant, task, backend, out)
+  except SpecError:
+    raise
+  except (ValueError, TypeError) as e:
+    raise SpecError(f"{where} on {task} {backend}: {e}") from None
+  return Experiment(run=run, algo_config=config)
+
+
+def variant_experiment(ref: str, task: str | None = None, backend: str | None = None):
+  """The experiment of one sweep variant, ``SPEC.toml:NAME``, for ``d4pg-bench train --variant``.
+
+  It is the variant's grid cell (the spec's ``[sweep.run]``, seeds, budget, out and benchmark,
+  then the variant's own algorithm, budget and config over the task's defaults) on ``task``
+  and ``backend``, which default to the spec's first and need not be in its grid. ``:NAME``
+  may be left out when the spec has one variant.
+  """
+  source, sep, name = ref.rpartition(":")
+  if not sep or not source.endswith(".toml"):  # no ':NAME', or a ':' inside the path
+    source, name = ref, ""
+  spec = load_spec(pathlib.Path(source))
+  build_grid(spec, source)  # for its checks: the variant must also run in its sweep
+  sweep, variants = spec["sweep"], spec["variant"]
+  names = [v.get("name") or v["algo"] for v in variants]
+  if not name:
+    if len(names) > 1:
+      raise SpecError(f"{source} has {len(names)} variants; name one as {source}:NAME "
+                      f"(valid: {', '.join(names)})")
+    name = names[0]
+  from tasks.registry import choose
+  choose(f"variant of {source}", name, names)
+  return _experiment(source, sweep, variants[names.index(name)],
+                     task or sweep["tasks"][0], backend or sweep["backends"][0],
+                     _default_out(sweep))
 
 
 def _run_dirs(run: RunConfig) -> list[pathlib.Path]:

@@ -7,7 +7,7 @@ import pathlib
 import pytest
 
 from harness import logs
-from harness.cli import main
+from harness.cli import main, parse_train
 
 _SPEC = """
 [sweep]
@@ -135,3 +135,50 @@ def test_sweep_runs_then_skips(tmp_path, capsys):
   spec.write_text(spec.read_text().replace("env_steps = 2000", "env_steps = 2500"))
   assert main(["sweep", str(spec), "--dry-run"]) == 0
   assert "rand: resume" in capsys.readouterr().out
+
+
+def _quick_cell(name: str):
+  from harness.sweep import build_grid, load_spec
+  cells = build_grid(load_spec(pathlib.Path("sweeps/quick.toml")), "sweeps/quick.toml")
+  return next(c.exp for c in cells if c.exp.run.variant == name)
+
+
+@pytest.mark.parametrize("name", ["d4pg", "ppo"])
+def test_train_variant_is_its_sweep_cell(name):
+  assert parse_train(["--variant", f"sweeps/quick.toml:{name}"]) == _quick_cell(name)
+  assert parse_train([f"--variant=sweeps/quick.toml:{name}"]) == _quick_cell(name)
+
+
+def test_train_flags_override_the_variant():
+  exp = parse_train(["--variant", "sweeps/quick.toml:d4pg", "--task", "humanoid_run",
+                     "--seeds", "1", "--batch-size", "64", "--out", "elsewhere"])
+  cell = _quick_cell("d4pg")
+  assert (exp.run.task, exp.run.seeds, exp.run.out) == ("humanoid_run", 1, "elsewhere")
+  assert (exp.run.env_steps, exp.run.benchmark, exp.run.name) == (160_000, "quick", "d4pg")
+  assert exp.algo_config.batch_size == 64
+  # The spec's config stays; what it leaves out is humanoid_run's default, not cartpole's.
+  assert (exp.algo_config.num_envs, exp.algo_config.actor_lr) == (32, 3e-4)
+  plain = parse_train(["--algo", "d4pg", "--task", "humanoid_run"]).algo_config
+  assert exp.algo_config.num_atoms == plain.num_atoms == 101 != cell.algo_config.num_atoms
+
+
+def test_a_one_variant_spec_needs_no_name(tmp_path):
+  spec, out = _write(tmp_path)
+  exp = parse_train(["--variant", str(spec)])
+  assert (exp.run.algo, exp.run.name, exp.run.out, exp.run.seeds) == ("random", "rand", str(out), 2)
+  assert exp.algo_config.num_envs == 8
+
+
+@pytest.mark.parametrize("ref, extra, needle", [
+    ("sweeps/quick.toml:d5pg", [], "unknown variant of sweeps/quick.toml 'd5pg'. Did you mean 'd4pg'?"),
+    ("sweeps/quick.toml", [], "has 2 variants; name one as sweeps/quick.toml:NAME (valid: d4pg, ppo)"),
+    ("missing.toml:d4pg", [], "missing.toml: cannot read"),
+    ("sweeps/quick.toml:d4pg", ["--algo", "ppo"], "--algo ppo contradicts"),
+    ("sweeps/quick.toml:d4pg", ["--task", "cartpol"], "Did you mean 'cartpole_swingup'?"),
+])
+def test_train_bad_variant_is_one_line_exit_2(tmp_path, capsys, ref, extra, needle):
+  out = tmp_path / "runs"
+  assert main(["train", "--variant", ref, *extra, "--out", str(out)]) == 2
+  err = capsys.readouterr().err.strip()
+  assert len(err.splitlines()) == 1 and needle in err
+  assert not out.exists()
