@@ -4,6 +4,11 @@ The grid is tasks x backends x variants; the seeds of a cell run inside one expe
 (``RunConfig.seeds``, vmapped). Rerunning the same command skips finished cells, resumes
 cells that hold a checkpoint and starts the rest. The whole spec is validated before
 anything runs.
+
+A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.run]`` (any other
+``RunConfig`` field), ``[sweep.config]`` (algorithm fields shared by every variant) and one
+``[[variant]]`` per column (name, algo, env_steps, and its own ``[variant.config]``, which
+wins over ``[sweep.config]``); each algorithm field not set there is the task's default.
 """
 
 from __future__ import annotations
@@ -17,7 +22,8 @@ from typing import Any, Sequence
 from harness import checkpoint, logs
 from harness.config import RunConfig, lists_to_tuples
 
-_SWEEP_KEYS = {"name", "out", "tasks", "backends", "seeds", "env_steps", "eval_every", "run"}
+_SWEEP_KEYS = {"name", "out", "tasks", "backends", "seeds", "env_steps", "eval_every", "run",
+               "config"}
 _REQUIRED_SWEEP_KEYS = ("name", "tasks", "backends")
 _VARIANT_KEYS = {"name", "algo", "config", "env_steps"}
 _GRID_FIELDS = {"algo", "task", "backend", "seeds", "out", "name", "benchmark", "env_steps",
@@ -61,15 +67,17 @@ def _check_keys(where: str, table: Any, allowed: set[str]) -> None:
     raise SpecError(f"{where}: unknown key '{unknown[0]}' (allowed: {', '.join(sorted(allowed))})")
 
 
-def _algo_config(where: str, algo: str, task: str, overrides: dict[str, Any]) -> Any:
-  """The variant's config for ``task``: the task's defaults, then the spec's overrides."""
+def _algo_config(where: str, algo: str, task: str, shared: Any, own: Any) -> Any:
+  """The variant's config for ``task``: the task's defaults, then ``[sweep.config]``, then
+  the variant's own ``[variant.config]``."""
   from algorithms.registry import get_algorithm
   from tasks import get_task
   entry = get_algorithm(algo)
   defaults = entry.defaults(get_task(task))
   fields = {f.name for f in dataclasses.fields(defaults)}
-  _check_keys(f"{where}.config", overrides, fields)
-  return dataclasses.replace(defaults, **lists_to_tuples(overrides))
+  _check_keys(f"{where}: [sweep.config]", shared, fields)  # shared, yet not this algorithm's
+  _check_keys(f"{where}.config", own, fields)
+  return dataclasses.replace(defaults, **lists_to_tuples({**shared, **own}))
 
 
 def _run_config(sweep: dict, variant: dict, task: str, backend: str, out: str) -> RunConfig:
@@ -126,7 +134,8 @@ def _experiment(source: str, sweep: dict, variant: Any, task: str, backend: str,
     if "algo" not in variant:
       raise SpecError(f"{where}: missing key 'algo'")
     check_backend(get_task(task), backend)
-    config = _algo_config(where, variant["algo"], task, variant.get("config", {}))
+    config = _algo_config(where, variant["algo"], task, sweep.get("config", {}),
+                          variant.get("config", {}))
     run = _run_config(sweep, variant, task, backend, out)
   except SpecError:
     raise

@@ -182,3 +182,42 @@ def test_train_bad_variant_is_one_line_exit_2(tmp_path, capsys, ref, extra, need
   err = capsys.readouterr().err.strip()
   assert len(err.splitlines()) == 1 and needle in err
   assert not out.exists()
+
+
+_SHARED_SPEC = """
+[sweep]
+name = "shared"
+tasks = ["cartpole_swingup"]
+backends = ["mjx"]
+[sweep.config]
+batch_size = 64
+n_step = 3
+
+[[variant]]
+name = "a"
+algo = "d4pg"
+
+[[variant]]
+name = "b"
+algo = "d3pg"
+config = {{ n_step = 1 }}
+{extra}
+"""
+
+
+def test_sweep_config_is_shared_and_the_variant_wins(tmp_path):
+  from harness.sweep import build_grid, load_spec
+  spec = tmp_path / "spec.toml"
+  spec.write_text(_SHARED_SPEC.format(extra=""))
+  configs = {c.exp.run.variant: c.exp.algo_config for c in build_grid(load_spec(spec), "s")}
+  assert (configs["a"].batch_size, configs["a"].n_step) == (64, 3)
+  assert (configs["b"].batch_size, configs["b"].n_step, configs["b"].critic) == (64, 1, "scalar")
+
+
+def test_sweep_config_key_a_variant_lacks_is_one_line_exit_2(tmp_path, capsys):
+  spec = tmp_path / "spec.toml"
+  spec.write_text(_SHARED_SPEC.format(extra='[[variant]]\nname = "p"\nalgo = "ppo"'))
+  assert main(["sweep", str(spec), "--dry-run"]) == 2
+  err = capsys.readouterr().err.strip()
+  assert len(err.splitlines()) == 1
+  assert "[[variant]] 'p': [sweep.config]: unknown key 'n_step'" in err
