@@ -12,7 +12,7 @@ Every ``metrics.jsonl`` line has ``schema_version``, ``actor_steps``, ``learner_
 ``wall_clock_s`` (training time only: compilation and evaluation excluded), ``compile_s``
 (init, training iteration and evaluation), ``compile_step_s`` (the training iteration's part;
 absent from logs before it), ``eval_s`` (cumulative), ``env_steps_per_s`` and
-``updates_per_s`` (over the last logging interval). Evaluation lines add ``eval_return_mean``,
+``updates_per_s`` (per seed, over the last logging interval). Evaluation lines add ``eval_return_mean``,
 ``eval_return_std`` and ``eval_return_count``; training losses and statistics appear as
 ``train/<name>``.
 """
@@ -26,7 +26,9 @@ import pathlib
 import tempfile
 from typing import Any, Iterator
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: ``updates_per_s`` per seed, like ``env_steps_per_s``. 1 summed it over the seeds that one
+program vmaps; readers turn a version-1 line into version 2 (``_per_seed_updates``)."""
 CONFIG, META, METRICS = "config.json", "meta.json", "metrics.jsonl"
 REQUIRED_FIELDS = ("schema_version", "actor_steps", "learner_steps", "wall_clock_s")
 STATUSES = ("running", "finished", "interrupted", "failed")
@@ -85,6 +87,7 @@ def iter_metrics(path: os.PathLike) -> Iterator[dict[str, Any]]:
   path = pathlib.Path(path)
   lines = path.read_text().split("\n")
   torn_tail = not lines[-1] == ""  # a complete file ends with a newline
+  prev = None
   for i, line in enumerate(lines, start=1):
     if not line.strip():
       continue
@@ -99,7 +102,22 @@ def iter_metrics(path: os.PathLike) -> Iterator[dict[str, Any]]:
     if record["schema_version"] > SCHEMA_VERSION:
       raise LogFormatError(f"{path}:{i}: schema_version {record['schema_version']} is newer "
                            f"than this reader's {SCHEMA_VERSION}")
-    yield record
+    upgraded = _per_seed_updates(record, prev) if record["schema_version"] < 2 else record
+    prev = record
+    yield upgraded
+
+
+def _per_seed_updates(record: dict[str, Any], prev: dict[str, Any] | None) -> dict[str, Any]:
+  """A version-1 line's ``updates_per_s``, per seed: each seed's line holds its own learner
+  steps, and the harness logged the rate over the interval since the previous line. Lines
+  without learner steps (the Brax anchors', always one seed) keep theirs."""
+  if (record.get("updates_per_s") is None or prev is None or record["learner_steps"] is None
+      or prev["learner_steps"] is None):
+    return record
+  seconds = record["wall_clock_s"] - prev["wall_clock_s"]
+  if seconds <= 0:
+    return record
+  return {**record, "updates_per_s": (record["learner_steps"] - prev["learner_steps"]) / seconds}
 
 
 def is_run_dir(path: os.PathLike) -> bool:

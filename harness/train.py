@@ -426,8 +426,10 @@ def _finite_or_none(x) -> float | None:
   return x if math.isfinite(x) else None
 
 
-def _learner_steps(state) -> int:
-  return int(np.sum(jax.device_get(state.learner_steps)))
+def _learner_steps(state) -> float:
+  """Learner steps per seed, like the env steps of ``env_steps_per_s``: vmapped seeds each
+  hold their own counter, and summing them would count the card's updates, not one run's."""
+  return float(np.mean(jax.device_get(state.learner_steps)))
 
 
 def _learner_rate(state, last: int, seconds: float) -> float:

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import pathlib
 import re
 import shutil
 import signal
 import time
+import types
 
 import flax.serialization
 import flax.struct
@@ -485,3 +487,28 @@ def test_evaluate_counts_one_episode_per_env():
   assert (horizon < 10).any() and (horizon > 20).any()  # some envs end twice, some truncate
   np.testing.assert_array_equal(result.lengths, expected)
   np.testing.assert_array_equal(result.returns, expected)
+
+
+def test_updates_per_s_is_per_seed_like_env_steps_per_s():
+  """Vmapped seeds each count their own updates: 2 seeds at 130 updates, 10 at the last log,
+  4 s apart, ran (130 - 10) / 4 = 30 updates/s each, not 60 (the card's total)."""
+  state = types.SimpleNamespace(learner_steps=np.array([130, 130]))
+  assert train_lib._learner_steps(state) == 130
+  assert train_lib._learner_rate(state, 10, 4.0) == 30.0
+
+
+def test_version_1_updates_per_s_is_read_per_seed(tmp_path):
+  """Schema 1 summed updates_per_s over vmapped seeds: a seed at 0 then 100 updates over 2 s
+  logged 100 with two seeds; read back it is 50. Anchor lines (no learner steps) and
+  version-2 lines keep what they logged."""
+  path = tmp_path / logs.METRICS
+  lines = [{"schema_version": 1, "actor_steps": 0, "learner_steps": 0, "wall_clock_s": 0.0,
+            "updates_per_s": None},
+           {"schema_version": 1, "actor_steps": 640, "learner_steps": 100, "wall_clock_s": 2.0,
+            "updates_per_s": 100.0},
+           {"schema_version": 1, "actor_steps": 1280, "learner_steps": None,
+            "wall_clock_s": 3.0, "updates_per_s": 7.0},
+           {"schema_version": 2, "actor_steps": 1920, "learner_steps": 300, "wall_clock_s": 4.0,
+            "updates_per_s": 99.0}]
+  path.write_text("".join(json.dumps(line) + "\n" for line in lines))
+  assert [r["updates_per_s"] for r in logs.read_metrics(path)] == [None, 50.0, 7.0, 99.0]
