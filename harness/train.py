@@ -432,7 +432,7 @@ def _learner_steps(state) -> float:
   return float(np.mean(jax.device_get(state.learner_steps)))
 
 
-def _learner_rate(state, last: int, seconds: float) -> float:
+def _learner_rate(state, last: float, seconds: float) -> float:
   return (_learner_steps(state) - last) / max(seconds, 1e-9)
 
 

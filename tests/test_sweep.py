@@ -170,8 +170,10 @@ def test_a_one_variant_spec_needs_no_name(tmp_path):
 
 
 @pytest.mark.parametrize("ref, extra, needle", [
-    ("sweeps/quick.toml:d5pg", [], "unknown variant of sweeps/quick.toml 'd5pg'. Did you mean 'd4pg'?"),
-    ("sweeps/quick.toml", [], "has 2 variants; name one as sweeps/quick.toml:NAME (valid: d4pg, ppo)"),
+    ("sweeps/quick.toml:d5pg", [],
+     "unknown variant of sweeps/quick.toml 'd5pg'. Did you mean 'd4pg'?"),
+    ("sweeps/quick.toml", [],
+     "has 2 variants; name one as sweeps/quick.toml:NAME (valid: d4pg, ppo)"),
     ("missing.toml:d4pg", [], "missing.toml: cannot read"),
     ("sweeps/quick.toml:d4pg", ["--algo", "ppo"], "--algo ppo contradicts"),
     ("sweeps/quick.toml:d4pg", ["--task", "cartpol"], "Did you mean 'cartpole_swingup'?"),
