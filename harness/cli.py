@@ -61,18 +61,9 @@ def tasks_main(argv: Sequence[str]) -> int:
   return 0
 
 
-def _peek(argv: Sequence[str], flag: str, default: str) -> str:
-  """The value of ``--flag X`` or ``--flag=X`` in argv, before the full parse."""
-  for i, a in enumerate(argv):
-    if a == flag and i + 1 < len(argv):
-      return argv[i + 1]
-    if a.startswith(flag + "="):
-      return a.split("=", 1)[1]
-  return default
-
-
 def _pop(argv: Sequence[str], flag: str) -> tuple[list[str], str]:
-  """argv without ``--flag X`` / ``--flag=X``, and X ("" if absent)."""
+  """argv without ``--flag X`` / ``--flag=X``, and X ("" if absent; the last if repeated, as
+  the full parse takes it)."""
   rest, value, i = [], "", 0
   while i < len(argv):
     a = argv[i]
@@ -84,6 +75,11 @@ def _pop(argv: Sequence[str], flag: str) -> tuple[list[str], str]:
       rest.append(a)
     i += 1
   return rest, value
+
+
+def _peek(argv: Sequence[str], flag: str, default: str) -> str:
+  """The value of ``--flag X`` or ``--flag=X`` in argv, before the full parse."""
+  return _pop(argv, flag)[1] or default
 
 
 _TRAIN_DESCRIPTION = """Train an algorithm on a task. Algorithm defaults are resolved for the
