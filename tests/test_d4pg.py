@@ -30,6 +30,9 @@ from tasks.registry import get_task
      "replay_size (4096) must hold more than max(n_step, unroll_length) steps"),
     (dict(discount=1.5), "discount must be in [0, 1], got 1.5"),
     (dict(min_replay_size=2_000_000), "min_replay_size (2000000) must be <= replay_size"),
+    (dict(importance_anneal_steps=-1), "importance_anneal_steps must be >= 0, got -1"),
+    (dict(importance_exponent=1.5, importance_anneal_steps=100),
+     "importance_exponent (1.5) must be <= 1 when importance_anneal_steps > 0"),
 ])
 def test_impossible_config_raises_with_a_clear_message(overrides, message):
   """Each impossible value raises ValueError naming the field and the offending value."""
@@ -66,11 +69,13 @@ _SEEDS = 2
 # (Actor 64-64 / critic 128-128 halves the time but reached only ~120-280 in 1000 iterations.)
 _CI = dict(num_envs=32, unroll_length=4, replay_size=100_000, min_replay_size=1000,
            replay_ratio=8, batch_size=128, actor_lr=3e-4, critic_lr=3e-4)
-# Tiny size for the mixture head and the target / actor refresh periods: 4 envs x 2 steps,
-# 2 updates of 8 per iteration, targets copied every 3 learner steps, actors every 4.
+# Tiny size for the mixture head, the target / actor refresh periods and beta's annealing:
+# 4 envs x 2 steps, 2 updates of 8 per iteration, targets copied every 3 learner steps,
+# actors every 4, beta from 0.5 to 1 over 8 learner steps.
 _TINY = dict(critic="mixture_of_gaussians", num_envs=4, unroll_length=2, replay_size=256,
              min_replay_size=16, replay_ratio=2, batch_size=8, actor_layers=(16, 16),
-             critic_layers=(16, 16), t_target=3, t_actors=4)
+             critic_layers=(16, 16), t_target=3, t_actors=4, importance_exponent=0.5,
+             importance_anneal_steps=8)
 
 
 @functools.lru_cache(maxsize=None)
@@ -120,6 +125,11 @@ def test_train_iteration_runs_and_counts(name, critic, first_ready):
         assert np.all(np.isfinite(value)), (i, key, value)
     if i < first_ready:
       assert np.all(metrics["critic_loss"] == 0.0), i
+    elif name == "tiny":  # the mean of beta_t = 0.5 + 0.5 t / 8 over this iteration's 2 steps
+      t = learned - updates + 0.5
+      np.testing.assert_allclose(metrics["importance_exponent"], 0.5 + 0.5 * t / 8, rtol=1e-6)
+    else:
+      np.testing.assert_array_equal(metrics["importance_exponent"], 1.0)  # the paper's beta
   assert np.all(metrics["critic_loss"] != 0.0)
   # N-step discounts 0.99^5 = 0.951 (no episode ends within 1000 steps of cartpole).
   np.testing.assert_allclose(metrics["n_step_discount_mean"], 0.99**5, rtol=1e-5)

@@ -280,6 +280,15 @@ def test_importance_weights_by_hand(draw):
   np.testing.assert_allclose(w, (p[idx] / p[1]) ** -1.0, rtol=1e-4)
 
 
+def test_importance_exponent_anneals_linearly_to_one():
+  """beta_t = beta_0 + (1 - beta_0) min(1, t / T): with beta_0 = 0.4, T = 100, 0.4 at t = 0,
+  0.4 + 0.6 / 4 = 0.55 at t = 25, 1 from t = 100 on; T = 0 keeps beta_0, as a float."""
+  t = jnp.array([0, 25, 50, 100, 250], jnp.int32)
+  np.testing.assert_allclose(replay.annealed_exponent(0.4, 100, t),
+                             [0.4, 0.55, 0.7, 1.0, 1.0], rtol=1e-6)
+  assert replay.annealed_exponent(0.4, 0, t) == 0.4
+
+
 def test_new_rows_enter_with_the_max_priority_and_priorities_are_clamped():
   """update_priorities raises max_priority (never lowers it) and clamps at 1e-6."""
   table = replay.init(4 * 2, 2, 1, 1)

@@ -35,7 +35,11 @@ class D4PGConfig:
   priority_exponent: float = 0.6
   """alpha in P(i) = p_i^alpha / sum p^alpha (Schaul et al. 2016)."""
   importance_exponent: float = 1.0
-  """beta in w_i = (R P(i))^-beta; the paper's (R p_i)^-1 is beta = 1."""
+  """beta in w_i = (R P(i))^-beta; the paper's (R p_i)^-1 is beta = 1. With
+  ``importance_anneal_steps`` > 0, the starting value beta_0."""
+  importance_anneal_steps: int = 0
+  """Learner steps over which beta rises linearly from ``importance_exponent`` to 1 (Schaul et
+  al. 2016 anneal from 0.4 or 0.5 over the whole run); 0 keeps beta constant."""
   num_envs: int = 1024
   """K parallel actors (batched envs) writing one replay table."""
   unroll_length: int = 1
@@ -88,6 +92,11 @@ class D4PGConfig:
     _check(0.0 <= self.discount <= 1.0, f"discount must be in [0, 1], got {self.discount}")
     _check(self.priority_exponent >= 0, "priority_exponent must be >= 0")
     _check(self.importance_exponent >= 0, "importance_exponent must be >= 0")
+    _check(self.importance_anneal_steps >= 0,
+           f"importance_anneal_steps must be >= 0, got {self.importance_anneal_steps}")
+    _check(self.importance_anneal_steps == 0 or self.importance_exponent <= 1,
+           f"importance_exponent ({self.importance_exponent}) must be <= 1 when "
+           "importance_anneal_steps > 0: annealing raises beta to 1")
     _check(self.num_envs >= 1, f"num_envs must be >= 1, got {self.num_envs}")
     _check(self.unroll_length >= 1, f"unroll_length must be >= 1, got {self.unroll_length}")
     _check(self.replay_ratio > 0, f"replay_ratio must be > 0, got {self.replay_ratio}")

@@ -211,11 +211,15 @@ class D4PG(sharding.Sharded):
   def _learner_step(self, state: D4PGState, key: jax.Array):
     c, shards = self.config, self.shards
     k_sample, k_loss = jax.random.split(key)
-    alpha = c.priority_exponent if c.prioritized else 0.0
+    alpha, beta = 0.0, 0.0  # uniform replay: every importance weight is 1
+    if c.prioritized:
+      alpha = c.priority_exponent
+      beta = replay_lib.annealed_exponent(c.importance_exponent, c.importance_anneal_steps,
+                                          state.learner_steps)
     with jax.named_scope("sample"):
       idx, weights = replay_lib.sample_indices(
           state.replay, shards.fold_in(k_sample), shards.local(c.batch_size), c.n_step, alpha,
-          c.importance_exponent if c.prioritized else 0.0, shards.axis_name)
+          beta, shards.axis_name)
     with jax.named_scope("gather"):
       batch = replay_lib.gather(state.replay, idx, c.n_step, c.discount)
     with jax.named_scope("update"):
@@ -223,7 +227,8 @@ class D4PG(sharding.Sharded):
     with jax.named_scope("priorities"):
       replay = replay_lib.update_priorities(state.replay, idx, priority, shards.axis_name)
     metrics = {**metrics, "priority_mean": shards.mean(priority.mean()),
-               "importance_weight_min": shards.min(weights.min())}
+               "importance_weight_min": shards.min(weights.min()),
+               "importance_exponent": jnp.float32(beta)}
     return state.replace(replay=replay), metrics
 
   def _update(self, state: D4PGState, batch: replay_lib.Batch, weights: jax.Array,

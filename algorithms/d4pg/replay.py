@@ -109,7 +109,7 @@ def num_sampleable(replay: Replay, n_step: int) -> jax.Array:
 
 
 def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
-                   alpha: float, beta: float,
+                   alpha: float, beta: float | jax.Array,
                    axis_name: str | None = None) -> tuple[jax.Array, jax.Array]:
   """Draws flat item indices with P(i) = p_i^alpha / sum p^alpha; returns (indices, weights).
 
@@ -145,6 +145,23 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
   if axis_name is not None:
     w_max = jax.lax.pmax(w_max, axis_name)
   return idx, w / w_max
+
+
+def annealed_exponent(beta_0: float, anneal_steps: int,
+                      learner_steps: jax.Array) -> float | jax.Array:
+  """beta_t = beta_0 + (1 - beta_0) min(1, t / T) after t learner steps, T = ``anneal_steps``.
+
+  Schaul et al. (2016, Section 3.4) anneal the importance exponent to 1: the bias that
+  prioritized sampling puts in the updates matters most near convergence, at the end of
+  training, where beta = 1 corrects it fully. T = 0 keeps beta_0 throughout (the paper's
+  D4PG: beta = 1), as a Python float, so the compiled step is unchanged.
+
+  >>> float(annealed_exponent(0.5, 100, jnp.int32(25)))  # 0.5 + 0.5 * 0.25
+  0.625
+  """
+  if anneal_steps == 0:
+    return beta_0
+  return beta_0 + (1.0 - beta_0) * jnp.minimum(learner_steps / anneal_steps, 1.0)
 
 
 def _two_level_draw(p: jax.Array, key: jax.Array, batch_size: int) -> tuple[jax.Array, jax.Array]:
