@@ -265,6 +265,33 @@ def test_mog_validation():
     MixtureOfGaussiansHead(num_samples=0)
   with pytest.raises(ValueError, match="min_scale"):
     MixtureOfGaussiansHead(min_scale=0.)
+  with pytest.raises(ValueError, match=r"init_range must be \(lo, hi\) with lo < hi"):
+    MixtureOfGaussiansHead(init_range=(1., 1.))
+
+
+def test_mog_support_init_by_hand():
+  """M = 4 over [0, 100]: slices of 25, centres 12.5 / 37.5 / 62.5 / 87.5, sigma 25, equal
+  weights, so E[Z] = 50 (the zero-logit categorical head's mean on the same support)."""
+  head = MixtureOfGaussiansHead(num_components=4, init_range=(0., 100.))
+  logits, means, scales = head.split(jnp.asarray([head.output_bias]))
+  np.testing.assert_array_equal(logits, [[0., 0., 0., 0.]])
+  np.testing.assert_allclose(means, [[12.5, 37.5, 62.5, 87.5]])
+  np.testing.assert_allclose(scales, [[25., 25., 25., 25.]], rtol=1e-6)
+  np.testing.assert_allclose(head.mean(jnp.asarray([head.output_bias])), [50.])
+  assert MixtureOfGaussiansHead().output_bias is None
+  assert ScalarHead().output_bias is None and CategoricalHead(5, 0., 1.).output_bias is None
+
+
+def test_critic_starts_at_the_heads_output_bias():
+  """The final layer's weights are at most 1e-3, so the untrained critic outputs its biases
+  to within 1e-3 x the width of the layer below and its inputs' scale."""
+  from algorithms.common.networks import Critic
+  head = make_head("mixture_of_gaussians", v_min=0., v_max=100., num_components=4,
+                   mog_init="support")
+  net = Critic(head.num_outputs, (8,), output_bias=head.output_bias)
+  obs, act = jnp.ones((3, 5)), jnp.zeros((3, 2))
+  out = net.apply(net.init(jax.random.PRNGKey(0), obs, act), obs, act)
+  np.testing.assert_allclose(out, np.broadcast_to(head.output_bias, out.shape), atol=1e-2)
 
 
 # ---------------------------------------------------------------- factory
@@ -275,6 +302,8 @@ def test_make_head():
   kw = dict(num_atoms=21, v_min=-5., v_max=5., num_components=4)
   assert make_head("categorical", **kw) == CategoricalHead(21, -5., 5.)
   assert make_head("mixture_of_gaussians", **kw).num_outputs == 12
+  assert make_head("mixture_of_gaussians", **kw).init_range is None
+  assert make_head("mixture_of_gaussians", **kw, mog_init="support").init_range == (-5., 5.)
   assert make_head("scalar", **kw) == ScalarHead()
   with pytest.raises(ValueError) as e:
     make_head("quantile", **kw)

@@ -93,15 +93,21 @@ class DeterministicActor(nn.Module):
 
 class Critic(nn.Module):
   """Critic torso on [torso(x), a] with ``num_outputs`` linear outputs (the head's
-  parameters)."""
+  parameters). Small final weights make ``output_bias`` (zeros if None) the head's
+  initial output."""
   num_outputs: int
   layer_sizes: Sequence[int] = (400, 300)
   layer_norm: bool = True
   terrain_size: int = 0
   terrain_layers: Sequence[int] = ()
+  output_bias: tuple[float, ...] | None = None
 
   @nn.compact
   def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
     x = ObservationTorso(self.terrain_size, self.terrain_layers, self.layer_norm)(obs)
     h = MLP(self.layer_sizes, self.layer_norm)(jnp.concatenate([x, action], axis=-1))
-    return nn.Dense(self.num_outputs, kernel_init=nn.initializers.uniform(1e-3))(h)
+    bias_init = nn.initializers.zeros
+    if self.output_bias is not None:
+      bias_init = lambda key, shape, dtype=jnp.float32: jnp.asarray(self.output_bias, dtype)
+    return nn.Dense(self.num_outputs, kernel_init=nn.initializers.uniform(1e-3),
+                    bias_init=bias_init)(h)

@@ -26,6 +26,10 @@ class D4PGConfig:
   """Upper end of the categorical support."""
   num_components: int = 5
   """Gaussians in the mixture critic."""
+  mog_init: Literal["zero", "support"] = "zero"
+  """Where the mixture's components start: 'zero' (means near 0, sigma ~0.7) or 'support'
+  (evenly over [v_min, v_max], each as wide as its 1/M slice, as the categorical head starts
+  near-uniform over its support)."""
   n_step: int = 5
   """N of the N-step return; the paper compares 1 and 5."""
   discount: float = 0.99
@@ -88,6 +92,8 @@ class D4PGConfig:
     _check(self.num_atoms >= 2, f"num_atoms must be >= 2, got {self.num_atoms}")
     _check(self.v_min < self.v_max, f"v_min ({self.v_min}) must be < v_max ({self.v_max})")
     _check(self.num_components >= 1, f"num_components must be >= 1, got {self.num_components}")
+    _check(self.mog_init in ("zero", "support"),
+           f"mog_init must be one of zero, support, got '{self.mog_init}'")
     _check(self.n_step >= 1, f"n_step must be >= 1, got {self.n_step}")
     _check(0.0 <= self.discount <= 1.0, f"discount must be in [0, 1], got {self.discount}")
     _check(self.priority_exponent >= 0, "priority_exponent must be >= 0")

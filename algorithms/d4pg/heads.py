@@ -37,6 +37,9 @@ class CriticHead(Protocol):
   num_outputs: int
   """Width of the critic network's final linear layer."""
 
+  output_bias: tuple[float, ...] | None
+  """Initial biases of that layer (None: zeros)."""
+
   def mean(self, out: Array) -> Array:
     """``out`` [B, num_outputs] -> E[Z] [B]; the actor maximises this."""
 
@@ -133,6 +136,8 @@ class ScalarHead:
   TD error, as in prioritised replay).
   """
 
+  output_bias = None
+
   @property
   def num_outputs(self) -> int:
     return 1
@@ -177,6 +182,8 @@ class CategoricalHead:
     object.__setattr__(self, "num_atoms", int(self.num_atoms))
     object.__setattr__(self, "v_min", float(self.v_min))
     object.__setattr__(self, "v_max", float(self.v_max))
+
+  output_bias = None  # zero logits: near-uniform over the support
 
   @property
   def num_outputs(self) -> int:
@@ -287,10 +294,13 @@ class MixtureOfGaussiansHead:
   without a floor the loss is unbounded below and the critic collapses. With it,
   the density is at most 1 / (min_scale sqrt(2 pi)).
 
-  Initialisation: a small-weight final layer gives means near 0, near-uniform
-  weights and sigma near softplus(0) = 0.69, i.e. a unit-ish Gaussian at 0. For
-  returns far from 0 it helps to start the mean biases spread over the expected
-  range, so that components do not all start on top of each other.
+  Initialisation: the final layer's weights are small, so its biases set the
+  initial mixture. With ``init_range`` = None they are 0: near-uniform weights,
+  means near 0 and sigma near softplus(0) = 0.69, every component a unit-ish
+  Gaussian at 0. With ``init_range`` = (lo, hi) component k starts centred on the
+  k-th of M equal slices of [lo, hi], its sigma the slice's width: a mixture
+  spread over the return range, as the categorical head's zero logits start
+  near-uniform over its support.
 
   Attributes:
     num_components: M.
@@ -298,11 +308,13 @@ class MixtureOfGaussiansHead:
       cross-entropy; 32 keeps the Monte-Carlo loss's variance well below the
       minibatch noise at negligible cost (B x 32 x M densities).
     min_scale: floor on each component's standard deviation.
+    init_range: (lo, hi) over which the components start, or None (all at 0).
   """
 
   num_components: int = 5
   num_samples: int = 32
   min_scale: float = 1e-3
+  init_range: tuple[float, float] | None = None
 
   def __post_init__(self):
     for name in ("num_components", "num_samples"):
@@ -313,10 +325,28 @@ class MixtureOfGaussiansHead:
     if not float(self.min_scale) > 0.:
       raise ValueError(f"min_scale must be > 0, got {self.min_scale!r}")
     object.__setattr__(self, "min_scale", float(self.min_scale))
+    if self.init_range is not None:
+      lo, hi = map(float, self.init_range)
+      if not lo < hi:
+        raise ValueError(f"init_range must be (lo, hi) with lo < hi, got {self.init_range!r}")
+      object.__setattr__(self, "init_range", (lo, hi))
 
   @property
   def num_outputs(self) -> int:
     return 3 * self.num_components
+
+  @property
+  def output_bias(self) -> tuple[float, ...] | None:
+    """[0] * M logits, slice centres as means, pre-scales with softplus(pre) + min_scale =
+    the slice's width (``init_range`` = None: no biases)."""
+    if self.init_range is None:
+      return None
+    lo, hi = self.init_range
+    m = self.num_components
+    width = (hi - lo) / m
+    means = [lo + (k + 0.5) * width for k in range(m)]
+    pre = math.log(math.expm1(max(width - self.min_scale, 1e-6)))  # softplus^-1
+    return (0.0,) * m + tuple(means) + (pre,) * m
 
   def split(self, out: Array) -> tuple[Array, Array, Array]:
     """[B, 3M] -> (logits, means, scales), each [B, M]."""
@@ -354,15 +384,19 @@ class MixtureOfGaussiansHead:
 
 
 def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
-              v_max: float = 150., num_components: int = 5) -> CriticHead:
+              v_max: float = 150., num_components: int = 5,
+              mog_init: str = "zero") -> CriticHead:
   """Builds the critic head called ``name`` (one of ``HEADS``).
 
   Arguments a head does not use are ignored, so one config can carry them all.
+  ``mog_init`` = "support" starts the mixture's components over [v_min, v_max].
   """
   if name == "categorical":
     return CategoricalHead(num_atoms=num_atoms, v_min=v_min, v_max=v_max)
   if name == "mixture_of_gaussians":
-    return MixtureOfGaussiansHead(num_components=num_components)
+    return MixtureOfGaussiansHead(
+        num_components=num_components,
+        init_range=(v_min, v_max) if mog_init == "support" else None)
   if name == "scalar":
     return ScalarHead()
   raise ValueError(f"unknown critic {name!r}. Valid: {', '.join(HEADS)}")

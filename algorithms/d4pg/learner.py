@@ -82,7 +82,7 @@ class D4PG(sharding.Sharded):
   def head(self) -> CriticHead:
     c = self.config
     return make_head(c.critic, num_atoms=c.num_atoms, v_min=c.v_min, v_max=c.v_max,
-                     num_components=c.num_components)
+                     num_components=c.num_components, mog_init=c.mog_init)
 
   @property
   def actor_net(self) -> DeterministicActor:
@@ -93,7 +93,8 @@ class D4PG(sharding.Sharded):
   @property
   def critic_net(self) -> Critic:
     return Critic(self.head.num_outputs, self.config.critic_layers, self.config.layer_norm,
-                  self.env.spec.terrain_size, self.config.terrain_layers)
+                  self.env.spec.terrain_size, self.config.terrain_layers,
+                  self.head.output_bias)
 
   @property
   def steps_per_iteration(self) -> int:
