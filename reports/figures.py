@@ -24,6 +24,7 @@ from reports.runs import X_LABELS, Run, group_by  # noqa: E402
 GRID_POINTS = 200
 _PURPLES = {True: "#4b0082", False: "#a57fd0"}   # prioritized: dark, uniform: light
 _ORANGES = {True: "#c75000", False: "#f5a05a"}   # D3PG (non-distributional critic)
+_BLUES = {True: "#1f77b4", False: "#8fbce0"}     # D4PG with the mixture-of-Gaussians critic
 _OTHER = plt.get_cmap("tab10").colors
 _FIXED = {
     "ddpg": dict(color="black", linestyle=":", linewidth=1.5),
@@ -37,14 +38,17 @@ _FIXED = {
 def variant_style(run: Run, fallback_index: int = 0) -> dict:
   """Line style of a run's variant: the paper's conventions, a tab10 cycle otherwise.
 
-  D4PG purple, D3PG orange; N=5 solid, N=1 dashed; prioritized dark, uniform light; the
-  headline ``d4pg`` variant bold. DDPG dotted black.
+  D4PG purple (blue with the mixture-of-Gaussians critic), D3PG orange; N=5 solid, N=1
+  dashed; prioritized dark, uniform light; the headline ``d4pg`` variant bold. DDPG dotted
+  black.
   """
   if run.algo in _FIXED:
     return dict(_FIXED[run.algo])
   if run.algo in ("d4pg", "d3pg"):
     cfg = run.algo_config
     shades = _PURPLES if run.algo == "d4pg" else _ORANGES
+    if cfg.get("critic") == "mixture_of_gaussians":
+      shades = _BLUES
     style = dict(color=shades[bool(cfg.get("prioritized", True))],
                  linestyle="--" if int(cfg.get("n_step") or 5) == 1 else "-",
                  linewidth=1.5)
@@ -115,12 +119,22 @@ def return_grid(runs: Sequence[Run], x_key: str, title: str, group_key: str = "v
   for ax in list(axes.flat)[len(by_task):]:
     ax.set_visible(False)
   axes[0, 0].set_ylabel("evaluation return")
+  legend_rows = 0
   if handles:
+    ncol = _legend_columns(list(handles), fig.get_figwidth())
+    legend_rows = math.ceil(len(handles) / ncol)
     fig.legend(list(handles.values()), list(handles.keys()), loc="lower center",
-               ncol=min(len(handles), 5), frameon=False, fontsize=8)
+               ncol=ncol, frameon=False, fontsize=8)
   fig.suptitle(title)
-  fig.tight_layout(rect=(0, 0.04 + 0.03 * math.ceil(len(handles) / 5), 1, 1))
+  fig.tight_layout(rect=(0, (0.15 + 0.17 * legend_rows) / fig.get_figheight(), 1, 1))
   return fig
+
+
+def _legend_columns(labels: Sequence[str], width_in: float, most: int = 5) -> int:
+  """As many legend columns (up to ``most``) as the longest label lets fit in the figure's
+  width: at fontsize 8 a character is about 0.065 in, the line sample and gaps 0.6 in."""
+  entry_in = 0.6 + 0.065 * max(len(label) for label in labels)
+  return max(1, min(len(labels), most, int(width_in // entry_in)))
 
 
 # --- layouts ---------------------------------------------------------------------------------
@@ -144,8 +158,15 @@ def critic_comparison(runs: Sequence[Run]) -> list[tuple[str, object]]:
   if not {"categorical", "mixture_of_gaussians"} <= critics:
     return []
   colours = {"categorical": "#4b0082", "mixture_of_gaussians": "#1f77b4", "scalar": "#c75000"}
-  style = lambda r, i: dict(color=colours.get(_critic(r), _OTHER[i % 10]), linestyle="-",
-                            linewidth=1.8)
+  # One colour per critic; the variants of one critic (ablations, initialisations) apart by
+  # their dashes, in name order, so that the headline variant is solid.
+  dashes = ("-", "--", ":", "-.")
+  by_critic: dict[str, list[str]] = {}
+  for v, c in sorted({(r.variant, _critic(r)) for r in d4pg}):
+    by_critic.setdefault(c, []).append(v)
+  rank = {v: i for vs in by_critic.values() for i, v in enumerate(vs)}
+  style = lambda r, i: dict(color=colours.get(_critic(r), _OTHER[i % 10]),
+                            linestyle=dashes[rank[r.variant] % len(dashes)], linewidth=1.8)
   fig = return_grid(d4pg, "actor_steps", "D4PG critic: mixture of Gaussians vs categorical",
                     style_of=style, label_of=lambda r: f"{r.variant} [{_critic(r)}]")
   return [("critic_comparison", fig)]

@@ -274,6 +274,40 @@ def test_figure_marks_unfinished_runs(tmp_path):
   assert png.stat().st_size > 0 and svg.stat().st_size > 0
 
 
+def test_critic_comparison_tells_every_variant_apart_and_keeps_its_legend_inside(tmp_path):
+  """Two variants per critic on one task: four distinct (colour, dashes), one colour per
+  critic, the headline d4pg solid; the long labels' legend lies within the 4-inch figure."""
+  mog, cat = {"critic": "mixture_of_gaussians"}, {"critic": "categorical"}
+  for variant, cfg in [("d4pg", cat), ("d4pg_n1_uniform", cat), ("d4pg_mog", mog),
+                       ("d4pg_mog_support", mog)]:
+    make_run(tmp_path, variant, variant=variant, algo_config=cfg)
+  [(name, fig)] = figures.critic_comparison(load_runs([tmp_path]))
+  assert name == "critic_comparison"
+  lines = {l.get_label(): (l.get_color(), l.get_linestyle())
+           for l in fig.axes[0].get_lines() if not l.get_label().startswith("_")}
+  assert len(set(lines.values())) == 4
+  assert lines["d4pg [categorical]"] == ("#4b0082", "-")
+  assert lines["d4pg_n1_uniform [categorical]"][0] == "#4b0082"
+  assert {lines[k][0] for k in lines if "mixture" in k} == {"#1f77b4"}
+  fig.canvas.draw()
+  box = fig.legends[0].get_window_extent()
+  assert 0 <= box.x0 and box.x1 <= fig.bbox.width and 0 <= box.y0, (box, fig.bbox)
+
+
+def test_variant_style_follows_the_papers_conventions(tmp_path):
+  """D4PG purple, its mixture critic blue, D3PG orange; uniform light, N = 1 dashed."""
+  cases = [("d4pg", "d4pg", {"critic": "categorical"}, ("#4b0082", "-", 2.8)),
+           ("d4pg_mog", "d4pg", {"critic": "mixture_of_gaussians"}, ("#1f77b4", "-", 1.5)),
+           ("d3pg_n1_uniform", "d3pg", {"critic": "scalar", "n_step": 1, "prioritized": False},
+            ("#f5a05a", "--", 1.5))]
+  for variant, algo, cfg, want in cases:
+    make_run(tmp_path, variant, variant=variant, algo=algo, algo_config=cfg)
+  for run in load_runs([tmp_path]):
+    style = figures.variant_style(run)
+    want = next(w for v, _, _, w in cases if v == run.variant)
+    assert (style["color"], style["linestyle"], style["linewidth"]) == want, run.variant
+
+
 def test_report_is_reproducible(runs_root, built, tmp_path):
   again = report.build_report([runs_root], tmp_path / "again")
   assert again.read_text() == built.read_text()
