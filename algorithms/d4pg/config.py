@@ -29,7 +29,8 @@ class D4PGConfig:
   mog_init: Literal["zero", "support"] = "zero"
   """Where the mixture's components start: 'zero' (means near 0, sigma ~0.7) or 'support'
   (evenly over [v_min, v_max], each as wide as its 1/M slice, as the categorical head starts
-  near-uniform over its support)."""
+  near-uniform over its support; no better on cartpole_swingup, benchmarks/results/
+  2026-12-18-cpu-s22)."""
   n_step: int = 5
   """N of the N-step return; the paper compares 1 and 5."""
   discount: float = 0.99

@@ -300,7 +300,8 @@ class MixtureOfGaussiansHead:
   Gaussian at 0. With ``init_range`` = (lo, hi) component k starts centred on the
   k-th of M equal slices of [lo, hi], its sigma the slice's width: a mixture
   spread over the return range, as the categorical head's zero logits start
-  near-uniform over its support.
+  near-uniform over its support. On cartpole_swingup the spread start learned no
+  better than the zero one (4 seeds each, ``benchmarks/results/2026-12-18-cpu-s22``).
 
   Attributes:
     num_components: M.
