@@ -157,7 +157,8 @@ def critic_comparison(runs: Sequence[Run]) -> list[tuple[str, object]]:
   critics = {_critic(r) for r in d4pg}
   if not {"categorical", "mixture_of_gaussians"} <= critics:
     return []
-  colours = {"categorical": "#4b0082", "mixture_of_gaussians": "#1f77b4", "scalar": "#c75000"}
+  colours = {"categorical": _PURPLES[True], "mixture_of_gaussians": _BLUES[True],
+             "scalar": _ORANGES[True]}
   # One colour per critic; the variants of one critic (ablations, initialisations) apart by
   # their dashes, in name order, so that the headline variant is solid.
   dashes = ("-", "--", ":", "-.")

@@ -304,6 +304,8 @@ def test_make_head():
   assert make_head("mixture_of_gaussians", **kw).num_outputs == 12
   assert make_head("mixture_of_gaussians", **kw).init_range is None
   assert make_head("mixture_of_gaussians", **kw, mog_init="support").init_range == (-5., 5.)
+  with pytest.raises(ValueError, match="unknown mog_init 'wide'. Valid: zero, support"):
+    make_head("mixture_of_gaussians", **kw, mog_init="wide")
   assert make_head("scalar", **kw) == ScalarHead()
   with pytest.raises(ValueError) as e:
     make_head("quantile", **kw)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Literal
 
-from algorithms.d4pg.heads import HEADS
+from algorithms.d4pg.heads import HEADS, MOG_INITS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,8 +93,8 @@ class D4PGConfig:
     _check(self.num_atoms >= 2, f"num_atoms must be >= 2, got {self.num_atoms}")
     _check(self.v_min < self.v_max, f"v_min ({self.v_min}) must be < v_max ({self.v_max})")
     _check(self.num_components >= 1, f"num_components must be >= 1, got {self.num_components}")
-    _check(self.mog_init in ("zero", "support"),
-           f"mog_init must be one of zero, support, got '{self.mog_init}'")
+    _check(self.mog_init in MOG_INITS,
+           f"mog_init must be one of {', '.join(MOG_INITS)}, got '{self.mog_init}'")
     _check(self.n_step >= 1, f"n_step must be >= 1, got {self.n_step}")
     _check(0.0 <= self.discount <= 1.0, f"discount must be in [0, 1], got {self.discount}")
     _check(self.priority_exponent >= 0, "priority_exponent must be >= 0")

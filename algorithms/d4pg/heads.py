@@ -29,6 +29,8 @@ Array = chex.Array
 
 HEADS = ("categorical", "mixture_of_gaussians", "scalar")
 """Names ``make_head`` accepts."""
+MOG_INITS = ("zero", "support")
+"""Where ``make_head``'s mixture starts its components (``MixtureOfGaussiansHead``)."""
 
 
 class CriticHead(Protocol):
@@ -395,6 +397,8 @@ def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
   if name == "categorical":
     return CategoricalHead(num_atoms=num_atoms, v_min=v_min, v_max=v_max)
   if name == "mixture_of_gaussians":
+    if mog_init not in MOG_INITS:
+      raise ValueError(f"unknown mog_init {mog_init!r}. Valid: {', '.join(MOG_INITS)}")
     return MixtureOfGaussiansHead(
         num_components=num_components,
         init_range=(v_min, v_max) if mog_init == "support" else None)
