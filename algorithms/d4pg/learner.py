@@ -92,9 +92,9 @@ class D4PG(sharding.Sharded):
 
   @property
   def critic_net(self) -> Critic:
-    return Critic(self.head.num_outputs, self.config.critic_layers, self.config.layer_norm,
-                  self.env.spec.terrain_size, self.config.terrain_layers,
-                  self.head.output_bias)
+    head = self.head
+    return Critic(head.num_outputs, self.config.critic_layers, self.config.layer_norm,
+                  self.env.spec.terrain_size, self.config.terrain_layers, head.output_bias)
 
   @property
   def steps_per_iteration(self) -> int:
