@@ -31,6 +31,7 @@ from tasks.registry import get_task
     (dict(discount=1.5), "discount must be in [0, 1], got 1.5"),
     (dict(min_replay_size=2_000_000), "min_replay_size (2000000) must be <= replay_size"),
     (dict(mog_init="quantiles"), "mog_init must be one of zero, support, got 'quantiles'"),
+    (dict(mog_priority="loss"), "mog_priority must be one of mean_td, kl, got 'loss'"),
     (dict(importance_anneal_steps=-1), "importance_anneal_steps must be >= 0, got -1"),
     (dict(importance_exponent=1.5, importance_anneal_steps=100),
      "importance_exponent (1.5) must be <= 1 when importance_anneal_steps > 0"),

@@ -258,6 +258,45 @@ def test_mog_loss_terminal_and_gradients():
   np.testing.assert_allclose(loss[1], want, rtol=1e-5)
 
 
+def test_mog_kl_priority_one_component_matches_gaussian_kl():
+  """Target y ~ N(2, s2^2) (r = 1, discount 0.5), online N(0.5, s1^2): the priority is
+  KL(N(2, s2^2) || N(0.5, s1^2)) = log(s1 / s2) + (s2^2 + 1.5^2) / (2 s1^2) - 1/2 (up to
+  the min_scale floor, 1e-3 against s2 ~ 0.7, and 20 000 samples' noise). The loss is the
+  one "mean_td" gives."""
+  head = MixtureOfGaussiansHead(num_components=1, num_samples=20_000, priority="kl")
+  pre1, pre2 = 0.3, 1.2
+  s1 = math.log1p(math.exp(pre1)) + 1e-3
+  s2 = 0.5 * (math.log1p(math.exp(pre2)) + 1e-3)
+  out_tm1 = _mog_out([[0.]], [[0.5]], [[pre1]])
+  out_t = _mog_out([[0.]], [[2.]], [[pre2]])
+  args = (out_tm1, _f32([1.]), _f32([0.5]), out_t, jax.random.key(3))
+  loss, priority = head.loss(*args)
+  want = math.log(s1 / s2) + (s2**2 + 1.5**2) / (2 * s1**2) - 0.5
+  np.testing.assert_allclose(priority, [want], rtol=0.02)
+  np.testing.assert_array_equal(loss, MixtureOfGaussiansHead(1, 20_000).loss(*args)[0])
+
+
+def test_mog_kl_priority_terminal_and_agreement():
+  """discount 0: the target is the point r, and the priority is exactly
+  -log p_tm1(r) - log(min_scale sqrt(2 pi)) >= 0. An online critic that already predicts
+  the target (out_tm1 = out_t, r = 0, discount 1) has priority ~0, where a shifted one has
+  a large one."""
+  head = MixtureOfGaussiansHead(num_components=3, num_samples=4_000, priority="kl")
+  rng = np.random.default_rng(5)
+  o_tm1, o_t = _f32(rng.normal(size=(2, 9))), _f32(rng.normal(size=(2, 9)))
+  r, d = _f32([0.7, 0.]), _f32([0., 1.])
+  _, priority = jax.jit(head.loss)(o_tm1, r, d, o_t, jax.random.key(1))
+  want = (-mog_log_prob(*head.split(o_tm1[:1]), r[:1, None])[0, 0]
+          - math.log(1e-3 * math.sqrt(2 * math.pi)))
+  np.testing.assert_allclose(priority[0], want, rtol=1e-5)
+  assert float(priority[0]) > 0.
+  same = head.loss(o_t, _f32([0., 0.]), _f32([1., 1.]), o_t, jax.random.key(2))[1]
+  shifted = head.loss(o_t, _f32([3., 3.]), _f32([1., 1.]), o_t, jax.random.key(2))[1]
+  np.testing.assert_allclose(same, 0., atol=1e-2)
+  assert float(shifted.min()) > 1.
+  assert float(jnp.min(priority)) >= 0.
+
+
 def test_mog_validation():
   with pytest.raises(ValueError, match="num_components"):
     MixtureOfGaussiansHead(num_components=0)
@@ -267,6 +306,8 @@ def test_mog_validation():
     MixtureOfGaussiansHead(min_scale=0.)
   with pytest.raises(ValueError, match=r"init_range must be \(lo, hi\) with lo < hi"):
     MixtureOfGaussiansHead(init_range=(1., 1.))
+  with pytest.raises(ValueError, match="unknown MoG priority 'loss'. Valid: mean_td, kl"):
+    MixtureOfGaussiansHead(priority="loss")
 
 
 def test_mog_support_init_by_hand():
@@ -306,6 +347,8 @@ def test_make_head():
   assert make_head("mixture_of_gaussians", **kw, mog_init="support").init_range == (-5., 5.)
   with pytest.raises(ValueError, match="unknown mog_init 'wide'. Valid: zero, support"):
     make_head("mixture_of_gaussians", **kw, mog_init="wide")
+  assert make_head("mixture_of_gaussians", **kw).priority == "mean_td"
+  assert make_head("mixture_of_gaussians", **kw, mog_priority="kl").priority == "kl"
   assert make_head("scalar", **kw) == ScalarHead()
   with pytest.raises(ValueError) as e:
     make_head("quantile", **kw)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Literal
 
-from algorithms.d4pg.heads import HEADS, MOG_INITS
+from algorithms.d4pg.heads import HEADS, MOG_INITS, MOG_PRIORITIES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,6 +31,10 @@ class D4PGConfig:
   (evenly over [v_min, v_max], each as wide as its 1/M slice, as the categorical head starts
   near-uniform over its support; no better on cartpole_swingup, benchmarks/results/
   2026-12-18-cpu-s22)."""
+  mog_priority: Literal["mean_td", "kl"] = "mean_td"
+  """The mixture's replay priority: 'mean_td', |TD error| of E[Z], or 'kl', the sample
+  estimate of KL(target || online), the distributional TD error (heads.py says why the
+  paper's loss-as-priority cannot carry over)."""
   n_step: int = 5
   """N of the N-step return; the paper compares 1 and 5."""
   discount: float = 0.99
@@ -95,6 +99,8 @@ class D4PGConfig:
     _check(self.num_components >= 1, f"num_components must be >= 1, got {self.num_components}")
     _check(self.mog_init in MOG_INITS,
            f"mog_init must be one of {', '.join(MOG_INITS)}, got '{self.mog_init}'")
+    _check(self.mog_priority in MOG_PRIORITIES,
+           f"mog_priority must be one of {', '.join(MOG_PRIORITIES)}, got '{self.mog_priority}'")
     _check(self.n_step >= 1, f"n_step must be >= 1, got {self.n_step}")
     _check(0.0 <= self.discount <= 1.0, f"discount must be in [0, 1], got {self.discount}")
     _check(self.priority_exponent >= 0, "priority_exponent must be >= 0")

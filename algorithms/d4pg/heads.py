@@ -30,6 +30,7 @@ Array = chex.Array
 HEADS = ("categorical", "mixture_of_gaussians", "scalar")
 """Names ``make_head`` accepts."""
 MOG_INITS = ("zero", "support")
+MOG_PRIORITIES = ("mean_td", "kl")
 """Where ``make_head``'s mixture starts its components (``MixtureOfGaussiansHead``)."""
 
 
@@ -312,12 +313,14 @@ class MixtureOfGaussiansHead:
       minibatch noise at negligible cost (B x 32 x M densities).
     min_scale: floor on each component's standard deviation.
     init_range: (lo, hi) over which the components start, or None (all at 0).
+    priority: the replay priority, "mean_td" or "kl" (``loss``'s docstring).
   """
 
   num_components: int = 5
   num_samples: int = 32
   min_scale: float = 1e-3
   init_range: tuple[float, float] | None = None
+  priority: str = "mean_td"
 
   def __post_init__(self):
     for name in ("num_components", "num_samples"):
@@ -333,6 +336,9 @@ class MixtureOfGaussiansHead:
       if not lo < hi:
         raise ValueError(f"init_range must be (lo, hi) with lo < hi, got {self.init_range!r}")
       object.__setattr__(self, "init_range", (lo, hi))
+    if self.priority not in MOG_PRIORITIES:
+      raise ValueError(f"unknown MoG priority {self.priority!r}. "
+                       f"Valid: {', '.join(MOG_PRIORITIES)}")
 
   @property
   def num_outputs(self) -> int:
@@ -372,27 +378,47 @@ class MixtureOfGaussiansHead:
     target T p_t, whose gradient in the online parameters is that of
     KL(T p_t || p_tm1). Unlike the categorical loss it is a differential
     cross-entropy, negative once the mixtures are narrow (sigma < 1/sqrt(2 pi)),
-    so it cannot be a proportional priority. The priority is instead the absolute
-    TD error of the means, |r_t + discount_t E[Z_t] - E[Z_tm1]|: non-negative,
-    zero only when the expected values agree (a departure from the paper, which
-    does not say how MoG priorities were formed).
+    so it cannot be a proportional priority (the paper does not say how its MoG
+    priorities were formed). Two non-negative ones, each zero when the online
+    critic already predicts the target:
+
+    - "mean_td": the absolute TD error of the means,
+      |r_t + discount_t E[Z_t] - E[Z_tm1]|, blind to every moment but the first;
+    - "kl": the same samples' estimate of the distributional TD error
+      KL(T p_t || p_tm1) = (1/S) sum_j [log q(y_j) - log p_tm1(y_j)], clipped at 0
+      (a Monte-Carlo estimate can fall below). q is the density of T p_t, the
+      mixture with components at r_t + discount_t mu_k and widths
+      sqrt((discount_t sigma_k)^2 + min_scale^2): the floor gives a terminal's
+      point-mass target (discount_t = 0) a density, and there the priority is
+      exactly -log p_tm1(r_t) - log(min_scale sqrt(2 pi)) >= 0, since no online
+      component is narrower than min_scale. It is the categorical priority (the
+      cross-entropy) less the target's entropy, which a differential entropy makes
+      unbounded below.
     """
     _check_loss_inputs(self, out_tm1, r_t, discount_t, out_t)
     logits_t, means_t, scales_t = self.split(jax.lax.stop_gradient(out_t))
     z_t = mog_sample(key, logits_t, means_t, scales_t, self.num_samples)
     y = jax.lax.stop_gradient(r_t[:, None] + discount_t[:, None] * z_t)
-    loss = -jnp.mean(mog_log_prob(*self.split(out_tm1), y), axis=-1)
-    td = r_t + discount_t * self.mean(jax.lax.stop_gradient(out_t)) - self.mean(out_tm1)
-    return loss, jax.lax.stop_gradient(jnp.abs(td))
+    log_p_tm1 = mog_log_prob(*self.split(out_tm1), y)
+    loss = -jnp.mean(log_p_tm1, axis=-1)
+    if self.priority == "kl":
+      d = discount_t[:, None]
+      scales_q = jnp.sqrt(jnp.square(d * scales_t) + self.min_scale**2)
+      log_q = mog_log_prob(logits_t, r_t[:, None] + d * means_t, scales_q, y)
+      priority = jnp.maximum(jnp.mean(log_q - log_p_tm1, axis=-1), 0.)
+    else:
+      priority = jnp.abs(r_t + discount_t * self.mean(out_t) - self.mean(out_tm1))
+    return loss, jax.lax.stop_gradient(priority)
 
 
 def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
               v_max: float = 150., num_components: int = 5,
-              mog_init: str = "zero") -> CriticHead:
+              mog_init: str = "zero", mog_priority: str = "mean_td") -> CriticHead:
   """Builds the critic head called ``name`` (one of ``HEADS``).
 
   Arguments a head does not use are ignored, so one config can carry them all.
-  ``mog_init`` = "support" starts the mixture's components over [v_min, v_max].
+  ``mog_init`` = "support" starts the mixture's components over [v_min, v_max];
+  ``mog_priority`` is the mixture's replay priority (one of ``MOG_PRIORITIES``).
   """
   if name == "categorical":
     return CategoricalHead(num_atoms=num_atoms, v_min=v_min, v_max=v_max)
@@ -401,7 +427,8 @@ def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
       raise ValueError(f"unknown mog_init {mog_init!r}. Valid: {', '.join(MOG_INITS)}")
     return MixtureOfGaussiansHead(
         num_components=num_components,
-        init_range=(v_min, v_max) if mog_init == "support" else None)
+        init_range=(v_min, v_max) if mog_init == "support" else None,
+        priority=mog_priority)
   if name == "scalar":
     return ScalarHead()
   raise ValueError(f"unknown critic {name!r}. Valid: {', '.join(HEADS)}")

@@ -82,7 +82,8 @@ class D4PG(sharding.Sharded):
   def head(self) -> CriticHead:
     c = self.config
     return make_head(c.critic, num_atoms=c.num_atoms, v_min=c.v_min, v_max=c.v_max,
-                     num_components=c.num_components, mog_init=c.mog_init)
+                     num_components=c.num_components, mog_init=c.mog_init,
+                     mog_priority=c.mog_priority)
 
   @property
   def actor_net(self) -> DeterministicActor:
