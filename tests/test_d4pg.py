@@ -132,6 +132,7 @@ def test_train_iteration_runs_and_counts(name, critic, first_ready):
       np.testing.assert_allclose(metrics["importance_exponent"], 0.5 + 0.5 * t / 8, rtol=1e-6)
     else:
       np.testing.assert_array_equal(metrics["importance_exponent"], 1.0)  # the paper's beta
+    assert np.all((metrics["importance_ess"] > 0.) & (metrics["importance_ess"] <= 1. + 1e-6))
   assert np.all(metrics["critic_loss"] != 0.0)
   # N-step discounts 0.99^5 = 0.951 (no episode ends within 1000 steps of cartpole).
   np.testing.assert_allclose(metrics["n_step_discount_mean"], 0.99**5, rtol=1e-5)

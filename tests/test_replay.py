@@ -289,6 +289,17 @@ def test_importance_exponent_anneals_linearly_to_one():
   assert replay.annealed_exponent(0.4, 0, t) == 0.4
 
 
+def test_effective_sample_fraction_by_hand():
+  """(sum w)^2 / (B sum w^2): equal weights 1; one weight of four nonzero 1/4; w = (1, 0.5):
+  2.25 / (2 x 1.25) = 0.9."""
+  def frac(w):
+    w = jnp.asarray(w, jnp.float32)
+    return float(replay.effective_sample_fraction(w.sum(), jnp.square(w).sum(), w.size))
+  np.testing.assert_allclose(frac([0.3] * 4), 1.0, rtol=1e-6)
+  np.testing.assert_allclose(frac([1., 0., 0., 0.]), 0.25, rtol=1e-6)
+  np.testing.assert_allclose(frac([1., 0.5]), 0.9, rtol=1e-6)
+
+
 def test_new_rows_enter_with_the_max_priority_and_priorities_are_clamped():
   """update_priorities raises max_priority (never lowers it) and clamps at 1e-6."""
   table = replay.init(4 * 2, 2, 1, 1)

@@ -228,8 +228,11 @@ class D4PG(sharding.Sharded):
       state, priority, metrics = self._update(state, batch, weights, shards.fold_in(k_loss))
     with jax.named_scope("priorities"):
       replay = replay_lib.update_priorities(state.replay, idx, priority, shards.axis_name)
+    w_sum, w_sq_sum = shards.sum((weights.sum(), jnp.square(weights).sum()))
     metrics = {**metrics, "priority_mean": shards.mean(priority.mean()),
                "importance_weight_min": shards.min(weights.min()),
+               "importance_ess": replay_lib.effective_sample_fraction(
+                   w_sum, w_sq_sum, c.batch_size),
                "importance_exponent": jnp.float32(beta)}
     return state.replace(replay=replay), metrics
 

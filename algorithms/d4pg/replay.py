@@ -164,6 +164,22 @@ def annealed_exponent(beta_0: float, anneal_steps: int,
   return beta_0 + (1.0 - beta_0) * jnp.minimum(learner_steps / anneal_steps, 1.0)
 
 
+def effective_sample_fraction(weight_sum: jax.Array, weight_sq_sum: jax.Array,
+                              batch_size: int) -> jax.Array:
+  """Kish's effective sample size of an importance-weighted batch, over its size:
+
+    ESS / B = (sum_i w_i)^2 / (B sum_i w_i^2),   in [1 / B, 1].
+
+  1 when every weight is equal (uniform replay), 1 / B when one item carries the whole
+  batch: how much of a prioritized batch the weights leave the gradient. It takes the two
+  sums, so that sharded learners sum them over devices first. Below, w = (1, 0.5).
+
+  >>> round(float(effective_sample_fraction(jnp.float32(1.5), jnp.float32(1.25), 2)), 6)
+  0.9
+  """
+  return jnp.square(weight_sum) / (batch_size * weight_sq_sum)
+
+
 def _two_level_draw(p: jax.Array, key: jax.Array, batch_size: int) -> tuple[jax.Array, jax.Array]:
   """B indices i with probability p_i / sum p, and sum p, for p >= 0 with some p_i > 0.
 
