@@ -71,18 +71,26 @@ def runs_table(runs: Sequence[Run]) -> Table:
   return header, rows
 
 
+LATE_EVALS = 3
+"""Evaluations averaged per run in the final-return table's second estimate."""
+
+
 def final_return_table(runs: Sequence[Run], seed: int = 0) -> Table:
-  """Final evaluation return per task x variant: mean over seeds and its 95 % bootstrap CI."""
-  header = ["task", "variant", "seeds", "final return mean", "95 % CI"]
+  """Final evaluation return per task x variant, and each run's mean over its last
+  ``LATE_EVALS`` evaluations: mean over seeds and its 95 % bootstrap CI for each."""
+  header = ["task", "variant", "seeds", "final return mean", "95 % CI",
+            f"last {LATE_EVALS} evals mean", "95 % CI"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
-    scores = final_returns(rs)
-    point, lo, hi = stats.bootstrap_ci(scores, seed=seed)
-    # An unfinished run contributes its latest evaluation; say so beside the count.
+    row = []
+    for last in (1, LATE_EVALS):
+      scores = final_returns(rs, last)
+      point, lo, hi = stats.bootstrap_ci(scores, seed=seed)
+      row += [_num(point), f"[{_num(lo)}, {_num(hi)}]" if math.isfinite(point) else "–"]
+    # An unfinished run contributes its latest evaluations; say so beside the count.
     unfinished = sum(not r.finished for r in rs if r.evals()[1].size)
     seeds = f"{scores.size} ({unfinished} unfinished)" if unfinished else str(scores.size)
-    rows.append([task, variant, seeds, _num(point),
-                 f"[{_num(lo)}, {_num(hi)}]" if math.isfinite(point) else "–"])
+    rows.append([task, variant, seeds, *row])
   return header, rows
 
 
@@ -249,7 +257,8 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
     notes += (f" {len(unfinished)} run(s) not finished; their final return is their latest "
               "evaluation (marked with a dot in the figures).")
   tables = [
-      ("Final return (mean over seeds, 95 % bootstrap CI)", final_return_table(runs, seed)),
+      (f"Final return, and the mean of each run's last {LATE_EVALS} evaluations (mean over "
+       "seeds, 95 % bootstrap CI)", final_return_table(runs, seed)),
       ("Return at fixed wall-clock (mean over seeds, 95 % bootstrap CI)",
        return_at_time_table(runs, seed)),
       ("Time to reach return threshold (mean-over-seeds curve)", threshold_table(runs, thr)),

@@ -110,10 +110,14 @@ def group_by(runs: Iterable[Run], *keys: str) -> dict[tuple, list[Run]]:
   return dict(sorted(groups.items(), key=lambda kv: tuple(map(str, kv[0]))))
 
 
-def final_returns(runs: Iterable[Run]) -> np.ndarray:
-  """Each run's last evaluation return (runs with no evaluation are left out)."""
+def final_returns(runs: Iterable[Run], last: int = 1) -> np.ndarray:
+  """Each run's mean over its ``last`` evaluations (all it has, if fewer); runs with no
+  evaluation are left out. ``last`` = 1 is the final evaluation; a few more smooth over the
+  dips one evaluation long that an unconverged policy shows (cartpole_swingup: 845 -> 660)."""
+  if last < 1:
+    raise ValueError(f"last must be >= 1, got {last}")
   ys = [r.evals()[1] for r in runs]
-  return np.array([y[-1] for y in ys if y.size], float)
+  return np.array([y[-last:].mean() for y in ys if y.size], float)
 
 
 def return_at_budget(run: Run, x_key: str, budget: float) -> float:

@@ -12,7 +12,7 @@ import pytest
 
 from harness.logs import LogFormatError, append_jsonl, write_json_atomic
 from reports import check, figures, report, stats
-from reports.runs import load_runs, return_at_budget
+from reports.runs import final_returns, load_runs, return_at_budget
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
 
@@ -190,6 +190,21 @@ def test_final_return_table_mean_and_ci(runs_root):
   point, lo, hi = stats.bootstrap_ci([700.0, 800.0, 900.0])
   assert row[4] == f"[{lo:.1f}, {hi:.1f}]"
   assert 700.0 <= lo < 800.0 < hi <= 900.0
+  # Each seed's evals are 100, 500, final: its last 3 average (600 + final) / 3.
+  assert header[5] == "last 3 evals mean" and row[5] == "466.7"
+  point, lo, hi = stats.bootstrap_ci([1300. / 3, 1400. / 3, 1500. / 3])
+  assert row[6] == f"[{lo:.1f}, {hi:.1f}]"
+  walker = next(r for r in rows if r[:2] == ["walker_walk", "d4pg"])
+  assert walker[5] == "575.0"  # two evals, 200 and 950: both averaged
+
+
+def test_final_returns_of_the_last_evaluations(runs_root):
+  runs = [r for r in load_runs([runs_root])
+          if r.variant == "d4pg" and r.task == "cartpole_swingup"]
+  np.testing.assert_allclose(sorted(final_returns(runs)), [700., 800., 900.])
+  np.testing.assert_allclose(sorted(final_returns(runs, 2)), [600., 650., 700.])
+  with pytest.raises(ValueError, match="last must be >= 1, got 0"):
+    final_returns(runs, 0)
 
 
 def test_threshold_table(runs_root):
