@@ -30,8 +30,9 @@ Array = chex.Array
 HEADS = ("categorical", "mixture_of_gaussians", "scalar")
 """Names ``make_head`` accepts."""
 MOG_INITS = ("zero", "support")
-MOG_PRIORITIES = ("mean_td", "kl")
 """Where ``make_head``'s mixture starts its components (``MixtureOfGaussiansHead``)."""
+MOG_PRIORITIES = ("mean_td", "kl")
+"""The mixture's replay priorities (``MixtureOfGaussiansHead.loss``)."""
 
 
 class CriticHead(Protocol):
