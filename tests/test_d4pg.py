@@ -123,11 +123,15 @@ def test_train_iteration_runs_and_counts(name, critic, first_ready):
     np.testing.assert_array_equal(state.learner_steps, learned)
     for key, value in metrics.items():
       assert value.shape == (_SEEDS,), key
-      if key != "episode_return":  # NaN while no training episode has ended yet
+      # NaN while no training episode has ended yet, and the learner's statistics until it
+      # starts (its losses are 0 then).
+      if key != "episode_return" and (i >= first_ready or key.endswith("loss")):
         assert np.all(np.isfinite(value)), (i, key, value)
     if i < first_ready:
       assert np.all(metrics["critic_loss"] == 0.0), i
-    elif name == "tiny":  # the mean of beta_t = 0.5 + 0.5 t / 8 over this iteration's 2 steps
+      assert np.all(np.isnan(metrics["importance_ess"])), i
+      continue
+    if name == "tiny":  # the mean of beta_t = 0.5 + 0.5 t / 8 over this iteration's 2 steps
       t = learned - updates + 0.5
       np.testing.assert_allclose(metrics["importance_exponent"], 0.5 + 0.5 * t / 8, rtol=1e-6)
     else:

@@ -207,8 +207,13 @@ class D4PG(sharding.Sharded):
     return state, jax.tree.map(jnp.mean, metrics)
 
   def _skip_learning(self, state: D4PGState):
-    zeros = jax.eval_shape(lambda s: self._learn(s)[1], state)
-    return state, jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), zeros)
+    """Before min_replay_size: the learner's statistics are undefined, NaN, which the
+    harness's per-line mean skips (else the first line averages in zeros: a constant beta
+    of 1 logged as 0.97). Losses are 0 instead, as the harness takes a NaN loss for a
+    blow-up."""
+    shapes = jax.eval_shape(lambda s: self._learn(s)[1], state)
+    return state, {k: jnp.full(x.shape, 0. if k.endswith("loss") else jnp.nan, x.dtype)
+                   for k, x in shapes.items()}
 
   def _learner_step(self, state: D4PGState, key: jax.Array):
     c, shards = self.config, self.shards
