@@ -25,14 +25,26 @@ def versions() -> dict[str, str]:
   return out
 
 
-def git_commit() -> str:
+_CODE = pathlib.Path(__file__).parent  # the code that runs, wherever the command started
+
+
+def _git(*args: str, cwd: pathlib.Path) -> str | None:
   try:
-    # The commit of the code that runs, wherever the command was started from.
-    return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                          timeout=5, check=True, cwd=pathlib.Path(__file__).parent
-                          ).stdout.strip()
+    return subprocess.run(["git", *args], capture_output=True, text=True, timeout=5,
+                          check=True, cwd=cwd).stdout.strip()
   except (OSError, subprocess.SubprocessError):
-    return "unknown"
+    return None
+
+
+def git_commit(cwd: pathlib.Path = _CODE) -> str:
+  return _git("rev-parse", "HEAD", cwd=cwd) or "unknown"
+
+
+def git_modified(cwd: pathlib.Path = _CODE) -> list[str] | None:
+  """The Python files whose working copy differs from ``git_commit`` (staged or not): a run
+  made with uncommitted code names it. None when git cannot say."""
+  out = _git("diff", "--name-only", "HEAD", "--", "*.py", cwd=cwd)
+  return None if out is None else out.splitlines()
 
 
 def device_info() -> dict[str, object]:
@@ -43,6 +55,7 @@ def device_info() -> dict[str, object]:
 
 def meta(backend: str) -> dict[str, object]:
   return {"status": "running", "backend": backend, "versions": versions(),
-          "git_commit": git_commit(), "host": socket.gethostname(),
+          "git_commit": git_commit(), "git_modified": git_modified(),
+          "host": socket.gethostname(),
           "start_time": datetime.datetime.now(datetime.timezone.utc).isoformat(),
           **device_info()}

@@ -9,6 +9,7 @@ import pathlib
 import re
 import shutil
 import signal
+import subprocess
 import time
 import types
 
@@ -21,6 +22,7 @@ import pytest
 
 import tasks
 from harness import checkpoint, cli, logs
+from harness import meta as meta_lib
 from harness import train as train_lib
 from harness.config import RunConfig
 from harness.evaluation import evaluate
@@ -109,6 +111,24 @@ def _tensorboard_scalars(log_dir: pathlib.Path) -> dict[str, list[tuple[int, flo
   return scalars
 
 
+def test_meta_names_the_uncommitted_python_files(tmp_path):
+  """A run from a dirty tree says which code was not the commit's; other files do not count."""
+  def git(*args):
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path,
+                   check=True, capture_output=True)
+  (tmp_path / "a.py").write_text("x = 1\n")
+  (tmp_path / "log.txt").write_text("1\n")
+  git("init", "-q")
+  git("add", ".")
+  git("commit", "-qm", "c")
+  assert meta_lib.git_modified(tmp_path) == []
+  assert len(meta_lib.git_commit(tmp_path)) == 40
+  (tmp_path / "a.py").write_text("x = 2\n")
+  (tmp_path / "log.txt").write_text("2\n")
+  assert meta_lib.git_modified(tmp_path) == ["a.py"]
+  assert meta_lib.git_modified(tmp_path / "nowhere") is None
+
+
 def test_random_baseline_end_to_end(random_run):
   """`d4pg-bench train --algo random` writes one run directory: config.json with the resolved
   config, meta.json with status finished, and metrics.jsonl lines in the logs.py schema."""
@@ -124,6 +144,7 @@ def test_random_baseline_end_to_end(random_run):
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "finished" and meta["backend"] == BACKEND
   assert meta["device_platform"] == "cpu" and "jax" in meta["versions"]
+  assert isinstance(meta["git_modified"], (list, type(None)))
   assert (d / checkpoint.FILE).is_file()
 
   rows = logs.read_metrics(d / logs.METRICS)
