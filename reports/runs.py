@@ -95,11 +95,22 @@ def load_run(path: os.PathLike) -> Run:
 
 
 def load_runs(roots: Iterable[os.PathLike]) -> list[Run]:
-  """Every run at or below ``roots``; raises LogFormatError on empty input or no runs."""
+  """Every run at or below ``roots``; raises LogFormatError on empty input, no runs, or one
+  task x backend x variant x seed found twice (a rerun, or two settings under one variant
+  name: either would count one seed twice and narrow every interval)."""
   roots = list(roots)
   if not roots:
     raise LogFormatError("no run directories given")
-  return [load_run(p) for p in find_run_dirs(roots)]
+  runs = [load_run(p) for p in find_run_dirs(roots)]
+  seen: dict[tuple, pathlib.Path] = {}
+  for r in runs:
+    key = (r.task, r.backend, r.variant, r.seed)
+    if key in seen:
+      raise LogFormatError(
+          f"{r.path} and {seen[key]} are both {r.task} / {r.backend} / {r.variant} / seed "
+          f"{r.seed}; a seed counts once: pass one of them (or name the variants apart)")
+    seen[key] = r.path
+  return runs
 
 
 def group_by(runs: Iterable[Run], *keys: str) -> dict[tuple, list[Run]]:
@@ -111,13 +122,19 @@ def group_by(runs: Iterable[Run], *keys: str) -> dict[tuple, list[Run]]:
 
 
 def final_returns(runs: Iterable[Run], last: int = 1) -> np.ndarray:
-  """Each run's mean over its ``last`` evaluations (all it has, if fewer); runs with no
-  evaluation are left out. ``last`` = 1 is the final evaluation; a few more smooth over the
-  dips one evaluation long that an unconverged policy shows (cartpole_swingup: 845 -> 660)."""
+  """Each run's mean over its ``last`` evaluations after step 0 (all it has, if fewer; the
+  step-0 one only when there is no other); runs with no evaluation are left out. ``last`` = 1
+  is the final evaluation; a few more smooth over the dips one evaluation long that an
+  unconverged policy shows (cartpole_swingup: 845 -> 660)."""
   if last < 1:
     raise ValueError(f"last must be >= 1, got {last}")
-  ys = [r.evals()[1] for r in runs]
-  return np.array([y[-last:].mean() for y in ys if y.size], float)
+  out = []
+  for r in runs:
+    x, y = r.evals("actor_steps")
+    trained = y[x > 0] if np.any(x > 0) else y
+    if trained.size:
+      out.append(trained[-last:].mean())
+  return np.array(out, float)
 
 
 def return_at_budget(run: Run, x_key: str, budget: float) -> float:

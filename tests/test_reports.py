@@ -12,7 +12,7 @@ import pytest
 
 from harness.logs import LogFormatError, append_jsonl, write_json_atomic
 from reports import check, figures, report, stats
-from reports.runs import final_returns, load_runs, return_at_budget
+from reports.runs import Run, final_returns, load_runs, return_at_budget
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
 
@@ -143,9 +143,23 @@ def test_empty_inputs_raise(tmp_path):
   assert report.report_main([str(tmp_path / "empty"), "-o", str(tmp_path / "out")]) == 2
 
 
+def test_a_seed_found_twice_is_refused(tmp_path):
+  """A rerun beside its original (or two settings under one variant name) would count one
+  seed twice: the error names both directories; another seed or variant is fine."""
+  make_run(tmp_path / "a", "r0")
+  make_run(tmp_path / "a", "r1", seed=1)
+  make_run(tmp_path / "b", "r0", variant="d3pg")
+  assert len(load_runs([tmp_path])) == 3
+  make_run(tmp_path / "b", "rerun")
+  with pytest.raises(LogFormatError, match=r"rerun and .*a/r0 are both cartpole_swingup / "
+                     r"mjx / d4pg / seed 0; a seed counts once"):
+    load_runs([tmp_path])
+  assert report.report_main([str(tmp_path), "-o", str(tmp_path / "out")]) == 2
+
+
 def test_return_at_budget_ignores_runs_short_of_it(tmp_path):
   make_run(tmp_path, "done", returns=(100.0, 200.0, 300.0))
-  make_run(tmp_path, "short", returns=(100.0,), status="running")
+  make_run(tmp_path, "short", seed=1, returns=(100.0,), status="running")
   done, short = load_runs([tmp_path])
   assert return_at_budget(done, "actor_steps", 120_000) == 200.0
   assert np.isnan(return_at_budget(short, "actor_steps", 120_000))
@@ -205,6 +219,18 @@ def test_final_returns_of_the_last_evaluations(runs_root):
   np.testing.assert_allclose(sorted(final_returns(runs, 2)), [600., 650., 700.])
   with pytest.raises(ValueError, match="last must be >= 1, got 0"):
     final_returns(runs, 0)
+
+
+def test_final_returns_leave_out_the_untrained_evaluation():
+  """Evals at steps 0, 40k, 60k of 0, 700, 800: the last 3 after step 0 are 700 and 800; a
+  run evaluated only at step 0 still has that one."""
+  def run(points):
+    return Run(path=pathlib.Path("r"), config={}, meta={}, metrics=[
+        {"actor_steps": x, "wall_clock_s": x / 1e3, "eval_return_mean": y} for x, y in points])
+  short = run([(0, 0.), (40_000, 700.), (60_000, 800.)])
+  np.testing.assert_allclose(final_returns([short], 3), [750.])
+  np.testing.assert_allclose(final_returns([short]), [800.])
+  np.testing.assert_allclose(final_returns([run([(0, 5.)])], 3), [5.])
 
 
 def test_threshold_table(runs_root):
