@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 import jax
 
-from harness.meta import device_info, git_commit, git_modified, versions
+from harness.meta import device_info, running_code, versions
 
 
 def timed(fn: Callable, *args, repeats: int = 3,
@@ -32,8 +32,7 @@ def timed(fn: Callable, *args, repeats: int = 3,
 
 def header(command: str) -> dict[str, Any]:
   return {"command": command, "date": datetime.date.today().isoformat(),
-          "git_commit": git_commit(), "git_modified": git_modified(), "versions": versions(),
-          **device_info()}
+          **running_code(), "versions": versions(), **device_info()}
 
 
 def write(path: str | None, name: str, rows: list[dict], command: str,

@@ -47,6 +47,17 @@ def git_modified(cwd: pathlib.Path = _CODE) -> list[str] | None:
   return None if out is None else out.splitlines()
 
 
+# Read once, when the harness is imported with the code it runs: a sweep's later cells run
+# the modules its start imported, whatever commits land meanwhile (session 23's sweep named
+# commits whose code it never ran).
+_RUNNING = {"git_commit": git_commit(), "git_modified": git_modified()}
+
+
+def running_code() -> dict[str, object]:
+  """``git_commit`` and ``git_modified`` of the code this process imported."""
+  return dict(_RUNNING)
+
+
 def device_info() -> dict[str, object]:
   d = jax.devices()[0]
   return {"device": "cpu" if d.platform == "cpu" else d.device_kind,
@@ -55,7 +66,6 @@ def device_info() -> dict[str, object]:
 
 def meta(backend: str) -> dict[str, object]:
   return {"status": "running", "backend": backend, "versions": versions(),
-          "git_commit": git_commit(), "git_modified": git_modified(),
-          "host": socket.gethostname(),
+          **running_code(), "host": socket.gethostname(),
           "start_time": datetime.datetime.now(datetime.timezone.utc).isoformat(),
           **device_info()}

@@ -144,6 +144,8 @@ def test_random_baseline_end_to_end(random_run):
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "finished" and meta["backend"] == BACKEND
   assert meta["device_platform"] == "cpu" and "jax" in meta["versions"]
+  # The commit of the code the process imported, not of the tree when the run began.
+  assert meta["git_commit"] == meta_lib.running_code()["git_commit"]
   assert isinstance(meta["git_modified"], (list, type(None)))
   assert (d / checkpoint.FILE).is_file()
 
