@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime
 import importlib.metadata
+import os
 import pathlib
 import platform
 import socket
@@ -58,10 +59,38 @@ def running_code() -> dict[str, object]:
   return dict(_RUNNING)
 
 
+_VECTOR_ISA = ("avx", "avx2", "fma", "avx512f", "avx512_bf16", "avx512_fp16", "amx_bf16",
+               "amx_tile")
+"""The instruction sets XLA's CPU code generator may target: which of them a host has
+decides how it vectorises (and so rounds) a program's maths."""
+
+
+def cpu_info(cpuinfo: str) -> dict[str, object]:
+  """The host CPU from the text of /proc/cpuinfo: model, logical cores and which of
+  ``_VECTOR_ISA`` it has. Two CPU runs are bit-identical only on hosts that agree here
+  (session 24 found one program's returns differ between two hosts of this name).
+
+  >>> cpu_info("model name\t: Xeon\nflags\t\t: fpu avx avx2 fma\n")["cpu_isa"]
+  ['avx', 'avx2', 'fma']
+  """
+  fields = dict(line.split(":", 1) for line in cpuinfo.splitlines() if ":" in line)
+  fields = {k.strip(): v.strip() for k, v in fields.items()}
+  flags = set(fields.get("flags", "").split())
+  return {"cpu_model": fields.get("model name") or platform.processor() or "unknown",
+          "cpu_count": os.cpu_count(), "cpu_isa": [f for f in _VECTOR_ISA if f in flags]}
+
+
+def _host_cpu() -> dict[str, object]:
+  try:
+    return cpu_info(pathlib.Path("/proc/cpuinfo").read_text())
+  except OSError:  # not Linux: no flags to read
+    return cpu_info("")
+
+
 def device_info() -> dict[str, object]:
   d = jax.devices()[0]
   return {"device": "cpu" if d.platform == "cpu" else d.device_kind,
-          "device_platform": d.platform, "device_count": jax.device_count()}
+          "device_platform": d.platform, "device_count": jax.device_count(), **_host_cpu()}
 
 
 def meta(backend: str) -> dict[str, object]:

@@ -129,6 +129,19 @@ def test_meta_names_the_uncommitted_python_files(tmp_path):
   assert meta_lib.git_modified(tmp_path / "nowhere") is None
 
 
+def test_meta_names_the_host_cpu_and_its_vector_instruction_sets():
+  """Two /proc/cpuinfo processors of one host: the model and the vector ISAs XLA may target,
+  in _VECTOR_ISA's order; flags outside it are left out."""
+  cpuinfo = ("processor\t: 0\nmodel name\t: Intel(R) Xeon(R) Processor\n"
+             "flags\t\t: fpu sse4_2 avx512f avx avx2 fma amx_tile\n\n"
+             "processor\t: 1\nmodel name\t: Intel(R) Xeon(R) Processor\n"
+             "flags\t\t: fpu sse4_2 avx512f avx avx2 fma amx_tile\n")
+  info = meta_lib.cpu_info(cpuinfo)
+  assert info["cpu_model"] == "Intel(R) Xeon(R) Processor"
+  assert info["cpu_isa"] == ["avx", "avx2", "fma", "avx512f", "amx_tile"]
+  assert meta_lib.cpu_info("")["cpu_isa"] == []
+
+
 def test_random_baseline_end_to_end(random_run):
   """`d4pg-bench train --algo random` writes one run directory: config.json with the resolved
   config, meta.json with status finished, and metrics.jsonl lines in the logs.py schema."""
@@ -144,6 +157,7 @@ def test_random_baseline_end_to_end(random_run):
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "finished" and meta["backend"] == BACKEND
   assert meta["device_platform"] == "cpu" and "jax" in meta["versions"]
+  assert meta["cpu_count"] >= 1 and isinstance(meta["cpu_isa"], list)
   # The commit of the code the process imported, not of the tree when the run began.
   assert meta["git_commit"] == meta_lib.running_code()["git_commit"]
   assert isinstance(meta["git_modified"], (list, type(None)))
