@@ -146,7 +146,8 @@ def throughput_table(runs: Sequence[Run]) -> Table:
 
   Compile time comes twice: all of a run's (init, training iteration, evaluation), and the
   training iteration's alone, the one figure a Brax anchor has (both of its columns are
-  that); logs older than ``compile_step_s`` show "–" there.
+  that); logs older than ``compile_step_s`` show "–" there. The device column lists every
+  host a cell's seeds ran on: more than one, and its speeds are a mean over machines.
   """
   header = ["task", "variant", "env steps/s", "updates/s", "compile s", "step compile s",
             "device", "backend"]
@@ -157,7 +158,7 @@ def throughput_table(runs: Sequence[Run]) -> Table:
     comp = _mean_of(r.last("compile_s") for r in rs)
     step = _mean_of(r.last("compile_step_s") for r in rs)
     rows.append([task, variant, _num(env, 0), _num(upd, 1), _num(comp, 1), _num(step, 1),
-                 _distinct(r.device for r in rs), _distinct(r.backend for r in rs)])
+                 _distinct(r.hardware for r in rs), _distinct(r.backend for r in rs)])
   return header, rows
 
 

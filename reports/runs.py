@@ -58,6 +58,17 @@ class Run:
     return str(self.meta.get("device", "?"))
 
   @property
+  def hardware(self) -> str:
+    """The device, and for a CPU the host's model, cores and widest vector ISA where meta.json
+    names them (``harness.meta.cpu_info``): speeds, and bit-identical reruns, differ
+    between CPU hosts that meta's ``device`` alone calls "cpu"."""
+    isa = self.meta.get("cpu_isa")
+    if self.device != "cpu" or isa is None:
+      return self.device
+    model, cores = self.meta.get("cpu_model", "?"), self.meta.get("cpu_count", "?")
+    return f"cpu ({model}, {cores} cores{f', {isa[-1]}' if isa else ''})"
+
+  @property
   def backend(self) -> str:
     return str(self.meta.get("backend") or self.config.get("backend", "?"))
 

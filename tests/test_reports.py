@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from harness.logs import LogFormatError, append_jsonl, write_json_atomic
+from harness.logs import LogFormatError, append_jsonl, read_json, write_json_atomic
 from reports import check, figures, report, stats
 from reports.runs import Run, final_returns, load_runs, return_at_budget
 
@@ -256,6 +256,21 @@ def test_throughput_table_compile_columns(tmp_path):
   assert by_variant["d4pg"]["step compile s"] == "3.0"
   assert by_variant["d3pg"]["compile s"] == "5.0"
   assert by_variant["d3pg"]["step compile s"] == "–"
+
+
+def test_throughput_table_names_each_cpu_host(tmp_path):
+  """A cell whose seeds ran on two CPU hosts lists both, each by model, cores and widest ISA;
+  a run whose meta.json predates the host fields is plain "cpu"."""
+  for seed, isa in enumerate((["avx", "avx2", "avx512f"], ["avx", "avx2"])):
+    d = make_run(tmp_path, f"d4pg{seed}", seed=seed)
+    meta = read_json(d / "meta.json")
+    write_json_atomic(d / "meta.json", {**meta, "cpu_model": "Xeon", "cpu_count": 2,
+                                        "cpu_isa": isa})
+  make_run(tmp_path, "old", variant="d3pg")
+  header, rows = report.throughput_table(load_runs([tmp_path]))
+  by_variant = {r[1]: dict(zip(header, r)) for r in rows}
+  assert by_variant["d4pg"]["device"] == "cpu (Xeon, 2 cores, avx2), cpu (Xeon, 2 cores, avx512f)"
+  assert by_variant["d3pg"]["device"] == "cpu"
 
 
 def test_return_at_time_table(tmp_path):
