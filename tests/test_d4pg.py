@@ -33,6 +33,7 @@ from tasks.registry import get_task
     (dict(mog_init="quantiles"), "mog_init must be one of zero, support, got 'quantiles'"),
     (dict(mog_priority="loss"), "mog_priority must be one of mean_td, kl, got 'loss'"),
     (dict(importance_anneal_steps=-1), "importance_anneal_steps must be >= 0, got -1"),
+    (dict(priority_floor=0.0), "priority_floor must be > 0, got 0.0"),
     (dict(importance_exponent=1.5, importance_anneal_steps=100),
      "importance_exponent (1.5) must be <= 1 when importance_anneal_steps > 0"),
 ])

@@ -313,3 +313,11 @@ def test_new_rows_enter_with_the_max_priority_and_priorities_are_clamped():
   table = replay.insert(table, **_rows(1, 2))
   np.testing.assert_array_equal(table.priority[2], [5.0, 5.0])
   np.testing.assert_allclose(table.priority[:2], [[5.0, 1e-6], [1e-6, 0.5]])
+
+
+def test_a_priority_floor_clamps_every_written_priority():
+  """``floor`` replaces 1e-6: the zero, negative and small priorities all become 0.25."""
+  table = replay.insert(replay.init(4 * 2, 2, 1, 1), **_rows(2, 2))
+  table = replay.update_priorities(table, jnp.arange(4), _f32([0.0, -1.0, 0.1, 2.0]),
+                                   floor=0.25)
+  np.testing.assert_allclose(table.priority[:2], [[0.25, 0.25], [0.25, 2.0]])

@@ -6,6 +6,7 @@ import dataclasses
 from typing import Literal
 
 from algorithms.d4pg.heads import HEADS, MOG_INITS, MOG_PRIORITIES
+from algorithms.d4pg.replay import MIN_PRIORITY
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,6 +44,10 @@ class D4PGConfig:
   """Prioritized replay; off means uniform sampling (alpha = 0) through the same code."""
   priority_exponent: float = 0.6
   """alpha in P(i) = p_i^alpha / sum p^alpha (Schaul et al. 2016)."""
+  priority_floor: float = MIN_PRIORITY
+  """The least priority: p_i = max(priority_i, floor). It keeps an item the critic already
+  fits sampleable and bounds its importance weight when drawn; a priority that is 0 for a
+  fitted item (the mixture's ``kl``) needs a larger one. Schaul et al. 2016 add an epsilon."""
   importance_exponent: float = 1.0
   """beta in w_i = (R P(i))^-beta; the paper's (R p_i)^-1 is beta = 1. With
   ``importance_anneal_steps`` > 0, the starting value beta_0."""
@@ -104,6 +109,7 @@ class D4PGConfig:
     _check(self.n_step >= 1, f"n_step must be >= 1, got {self.n_step}")
     _check(0.0 <= self.discount <= 1.0, f"discount must be in [0, 1], got {self.discount}")
     _check(self.priority_exponent >= 0, "priority_exponent must be >= 0")
+    _check(self.priority_floor > 0, f"priority_floor must be > 0, got {self.priority_floor}")
     _check(self.importance_exponent >= 0, "importance_exponent must be >= 0")
     _check(self.importance_anneal_steps >= 0,
            f"importance_anneal_steps must be >= 0, got {self.importance_anneal_steps}")

@@ -232,7 +232,8 @@ class D4PG(sharding.Sharded):
     with jax.named_scope("update"):
       state, priority, metrics = self._update(state, batch, weights, shards.fold_in(k_loss))
     with jax.named_scope("priorities"):
-      replay = replay_lib.update_priorities(state.replay, idx, priority, shards.axis_name)
+      replay = replay_lib.update_priorities(state.replay, idx, priority, shards.axis_name,
+                                            c.priority_floor)
     w_sum, w_sq_sum = shards.sum((weights.sum(), jnp.square(weights).sum()))
     metrics = {**metrics, "priority_mean": shards.mean(priority.mean()),
                "importance_weight_min": shards.min(weights.min()),

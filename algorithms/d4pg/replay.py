@@ -27,7 +27,9 @@ import jax
 import jax.numpy as jnp
 from jax.sharding import PartitionSpec as P
 
-_MIN_PRIORITY = 1e-6  # keeps an item with zero TD error sampleable
+MIN_PRIORITY = 1e-6
+"""The default least priority (``D4PGConfig.priority_floor``): keeps an item whose TD error
+is 0 sampleable."""
 
 
 @flax.struct.dataclass
@@ -249,12 +251,14 @@ def gather(replay: Replay, idx: jax.Array, n_step: int, discount: float) -> Batc
 
 
 def update_priorities(replay: Replay, idx: jax.Array, priority: jax.Array,
-                      axis_name: str | None = None) -> Replay:
-  """Writes the priorities of the sampled items; with ``axis_name``, of this shard's items.
+                      axis_name: str | None = None, floor: float = MIN_PRIORITY) -> Replay:
+  """Writes max(priority, floor) for the sampled items; with ``axis_name``, of this shard's.
 
   The max priority, which new items of every shard enter with, is the max over all shards.
+  The floor bounds how much rarer than the others an item can become, p_max^alpha /
+  floor^alpha, and so the importance weight it carries when drawn.
   """
-  priority = jnp.maximum(jax.lax.stop_gradient(priority), _MIN_PRIORITY)
+  priority = jnp.maximum(jax.lax.stop_gradient(priority), floor)
   flat = replay.priority.reshape(-1).at[idx].set(priority)
   new_max = priority.max()
   if axis_name is not None:
