@@ -46,8 +46,9 @@ class D4PGConfig:
   """alpha in P(i) = p_i^alpha / sum p^alpha (Schaul et al. 2016)."""
   priority_floor: float = MIN_PRIORITY
   """The least priority: p_i = max(priority_i, floor). It keeps an item the critic already
-  fits sampleable and bounds its importance weight when drawn; a priority that is 0 for a
-  fitted item (the mixture's ``kl``) needs a larger one. Schaul et al. 2016 add an epsilon."""
+  fits sampleable and bounds its importance weight when drawn. A priority that is 0 for a
+  fitted item needs a larger one: the mixture's ``kl`` learned twice as much with 0.01
+  (benchmarks/results/2026-12-19-cpu-s24/). Schaul et al. 2016 add an epsilon instead."""
   importance_exponent: float = 1.0
   """beta in w_i = (R P(i))^-beta; the paper's (R p_i)^-1 is beta = 1. With
   ``importance_anneal_steps`` > 0, the starting value beta_0."""
