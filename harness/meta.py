@@ -65,10 +65,20 @@ _VECTOR_ISA = ("avx", "avx2", "fma", "avx512f", "avx512_bf16", "avx512_fp16", "a
 decides how it vectorises (and so rounds) a program's maths."""
 
 
+def _usable_cores() -> int | None:
+  """The cores this process may run on (its affinity mask, which XLA sizes its thread pool
+  by), not the machine's: under ``taskset -c 0`` one."""
+  try:
+    return len(os.sched_getaffinity(0))
+  except AttributeError:  # not Linux
+    return os.cpu_count()
+
+
 def cpu_info(cpuinfo: str) -> dict[str, object]:
-  """The host CPU from the text of /proc/cpuinfo: model, logical cores and which of
-  ``_VECTOR_ISA`` it has. Two CPU runs are bit-identical only on hosts that agree here
-  (session 24 found one program's returns differ between two hosts of this name).
+  """The host CPU from the text of /proc/cpuinfo: model, the cores this process may use and
+  which of ``_VECTOR_ISA`` it has. Two CPU runs are bit-identical only where these agree
+  (session 24: one program's returns differed between hosts of one model name, and between
+  one and two cores of one host).
 
   >>> cpu_info("model name\t: Xeon\nflags\t\t: fpu avx avx2 fma\n")["cpu_isa"]
   ['avx', 'avx2', 'fma']
@@ -77,7 +87,7 @@ def cpu_info(cpuinfo: str) -> dict[str, object]:
   fields = {k.strip(): v.strip() for k, v in fields.items()}
   flags = set(fields.get("flags", "").split())
   return {"cpu_model": fields.get("model name") or platform.processor() or "unknown",
-          "cpu_count": os.cpu_count(), "cpu_isa": [f for f in _VECTOR_ISA if f in flags]}
+          "cpu_count": _usable_cores(), "cpu_isa": [f for f in _VECTOR_ISA if f in flags]}
 
 
 def _host_cpu() -> dict[str, object]:

@@ -5,11 +5,13 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import pathlib
 import re
 import shutil
 import signal
 import subprocess
+import sys
 import time
 import types
 
@@ -140,6 +142,17 @@ def test_meta_names_the_host_cpu_and_its_vector_instruction_sets():
   assert info["cpu_model"] == "Intel(R) Xeon(R) Processor"
   assert info["cpu_isa"] == ["avx", "avx2", "fma", "avx512f", "amx_tile"]
   assert meta_lib.cpu_info("")["cpu_isa"] == []
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="Linux affinity masks")
+def test_meta_counts_the_cores_the_process_may_use():
+  """Pinned to one core, a process records 1 (XLA sizes its thread pool by the mask, and a
+  one-core run of a two-core program took another trajectory), not the machine's count."""
+  code = ("import os; os.sched_setaffinity(0, {min(os.sched_getaffinity(0))}); "
+          "from harness import meta; print(meta.cpu_info('')['cpu_count'])")
+  out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True, cwd=pathlib.Path(__file__).parent.parent)
+  assert out.stdout.strip() == "1"
 
 
 def test_random_baseline_end_to_end(random_run):
