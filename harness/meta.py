@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+import functools
 import importlib.metadata
 import os
 import pathlib
@@ -61,13 +62,14 @@ def running_code() -> dict[str, object]:
 
 _VECTOR_ISA = ("avx", "avx2", "fma", "avx512f", "avx512_bf16", "avx512_fp16", "amx_bf16",
                "amx_tile")
-"""The instruction sets XLA's CPU code generator may target: which of them a host has
-decides how it vectorises (and so rounds) a program's maths."""
+"""The vector instruction sets a host may offer. Which of them matter to a trajectory is not
+known: capping XLA at AVX2 left one as it was (benchmarks/results/2026-12-19-cpu-s23/,
+"Reruns")."""
 
 
-def _usable_cores() -> int | None:
-  """The cores this process may run on (its affinity mask, which XLA sizes its thread pool
-  by), not the machine's: under ``taskset -c 0`` one."""
+def usable_cores() -> int | None:
+  """The cores this process may run on (its affinity mask), not the machine's: under
+  ``taskset -c 0`` one, and one core instead of two changed a CPU trajectory."""
   try:
     return len(os.sched_getaffinity(0))
   except AttributeError:  # not Linux
@@ -75,10 +77,10 @@ def _usable_cores() -> int | None:
 
 
 def cpu_info(cpuinfo: str) -> dict[str, object]:
-  """The host CPU from the text of /proc/cpuinfo: model, the cores this process may use and
-  which of ``_VECTOR_ISA`` it has. Two CPU runs are bit-identical only where these agree
-  (session 24: one program's returns differed between hosts of one model name, and between
-  one and two cores of one host).
+  """The host CPU's model and which of ``_VECTOR_ISA`` it has, from the text of
+  /proc/cpuinfo. Two CPU runs are bit-identical only on hosts that agree here and in
+  ``usable_cores`` (session 24: one program's returns differed between hosts of one model
+  name, and between one and two cores of one host).
 
   >>> cpu_info("model name\t: Xeon\nflags\t\t: fpu avx avx2 fma\n")["cpu_isa"]
   ['avx', 'avx2', 'fma']
@@ -87,20 +89,23 @@ def cpu_info(cpuinfo: str) -> dict[str, object]:
   fields = {k.strip(): v.strip() for k, v in fields.items()}
   flags = set(fields.get("flags", "").split())
   return {"cpu_model": fields.get("model name") or platform.processor() or "unknown",
-          "cpu_count": _usable_cores(), "cpu_isa": [f for f in _VECTOR_ISA if f in flags]}
+          "cpu_isa": [f for f in _VECTOR_ISA if f in flags]}
 
 
+@functools.cache  # the host does not change under a process; benchmarks ask once per row
 def _host_cpu() -> dict[str, object]:
   try:
-    return cpu_info(pathlib.Path("/proc/cpuinfo").read_text())
+    text = pathlib.Path("/proc/cpuinfo").read_text()
   except OSError:  # not Linux: no flags to read
-    return cpu_info("")
+    text = ""
+  return {**cpu_info(text), "cpu_count": usable_cores()}
 
 
 def device_info() -> dict[str, object]:
   d = jax.devices()[0]
   return {"device": "cpu" if d.platform == "cpu" else d.device_kind,
-          "device_platform": d.platform, "device_count": jax.device_count(), **_host_cpu()}
+          "device_platform": d.platform, "device_count": jax.device_count(),
+          **_host_cpu()}
 
 
 def meta(backend: str) -> dict[str, object]:

@@ -149,7 +149,7 @@ def test_meta_counts_the_cores_the_process_may_use():
   """Pinned to one core, a process records 1 (XLA sizes its thread pool by the mask, and a
   one-core run of a two-core program took another trajectory), not the machine's count."""
   code = ("import os; os.sched_setaffinity(0, {min(os.sched_getaffinity(0))}); "
-          "from harness import meta; print(meta.cpu_info('')['cpu_count'])")
+          "from harness import meta; print(meta.usable_cores())")
   out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        check=True, cwd=pathlib.Path(__file__).parent.parent)
   assert out.stdout.strip() == "1"
