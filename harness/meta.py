@@ -60,11 +60,11 @@ def running_code() -> dict[str, object]:
   return dict(_RUNNING)
 
 
-_VECTOR_ISA = ("avx", "avx2", "fma", "avx512f", "avx512_bf16", "avx512_fp16", "amx_bf16",
+_VECTOR_ISA = ("fma", "avx", "avx2", "avx512f", "avx512_bf16", "avx512_fp16", "amx_bf16",
                "amx_tile")
-"""The vector instruction sets a host may offer. Which of them matter to a trajectory is not
-known: capping XLA at AVX2 left one as it was (benchmarks/results/2026-12-19-cpu-s23/,
-"Reruns")."""
+"""The vector instruction sets a host may offer, narrowest first: ``reports`` names a host
+by the last it has. Which of them matter to a trajectory is not known: capping XLA at AVX2
+left one as it was (benchmarks/results/2026-12-19-cpu-s23/, "Reruns")."""
 
 
 def usable_cores() -> int | None:
@@ -83,7 +83,7 @@ def cpu_info(cpuinfo: str) -> dict[str, object]:
   name, and between one and two cores of one host).
 
   >>> cpu_info("model name\t: Xeon\nflags\t\t: fpu avx avx2 fma\n")["cpu_isa"]
-  ['avx', 'avx2', 'fma']
+  ['fma', 'avx', 'avx2']
   """
   fields = dict(line.split(":", 1) for line in cpuinfo.splitlines() if ":" in line)
   fields = {k.strip(): v.strip() for k, v in fields.items()}

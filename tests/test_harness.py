@@ -140,7 +140,7 @@ def test_meta_names_the_host_cpu_and_its_vector_instruction_sets():
              "flags\t\t: fpu sse4_2 avx512f avx avx2 fma amx_tile\n")
   info = meta_lib.cpu_info(cpuinfo)
   assert info["cpu_model"] == "Intel(R) Xeon(R) Processor"
-  assert info["cpu_isa"] == ["avx", "avx2", "fma", "avx512f", "amx_tile"]
+  assert info["cpu_isa"] == ["fma", "avx", "avx2", "avx512f", "amx_tile"]
   assert meta_lib.cpu_info("")["cpu_isa"] == []
 
 

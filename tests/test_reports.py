@@ -261,7 +261,7 @@ def test_throughput_table_compile_columns(tmp_path):
 def test_throughput_table_names_each_cpu_host(tmp_path):
   """A cell whose seeds ran on two CPU hosts lists both, each by model, cores and widest ISA;
   a run whose meta.json predates the host fields is plain "cpu"."""
-  for seed, isa in enumerate((["avx", "avx2", "avx512f"], ["avx", "avx2"])):
+  for seed, isa in enumerate((["fma", "avx", "avx2", "avx512f"], ["fma", "avx", "avx2"])):
     d = make_run(tmp_path, f"d4pg{seed}", seed=seed)
     meta = read_json(d / "meta.json")
     write_json_atomic(d / "meta.json", {**meta, "cpu_model": "Xeon", "cpu_count": 2,
