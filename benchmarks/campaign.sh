@@ -188,19 +188,22 @@ case $part in
   s14) train ppo cheetah_run 1.5 180
        train ppo finger_turn_hard 1.5 180
        train ppo acrobot_swingup 1.5 180 ;;
-  # Session 25, a renewed 30-minute budget in three calls on one warm machine. The tree (9 MB)
-  # with the wheels and warp's first part is over a call's 64 MiB, so warp's parts travel as
-  # ad / aa+ab / ac, and warp works from the third call on. s25a (the wheels) the mjx sims s23
-  # had second, the candidates shortened, our PPO's 3 seeds of s24; s25b s24's three Brax PPO
-  # seeds and our half of s7; s25c walker_walk's warp row and Brax's half of s7.
+  # Session 25: a renewed budget, 1 620 s after one failed start, in three calls on one warm
+  # machine, for what issues 2, 3 and 4 still need. The tree (9 MB) with the wheels and warp's
+  # first part is over a call's 64 MiB, so warp's parts travel as ad / aa+ab / ac, and warp
+  # works from the third call on. s25a (the wheels): the mjx sims s23 had second; the loop at
+  # K = 4096 and 1024, timed and traced by scope (s19's, without the candidate); the learner at
+  # batch 256 / 512, prioritized and uniform. s25b: s24. s25c: walker_walk's warp row, and
+  # Brax SAC's updates/s on the same card as s25a's learner.
   s25a) sim mjx 150 cheetah_run humanoid_run
-        candidates 220
-        train ppo cartpole_swingup 0.75 130 ;;
-  s25b) for seed in 0 1 2; do SEED=$seed anchor ppo cartpole_swingup 0.75 110; done
-        train ppo walker_walk 1.5 230 ;;
+        timeout 200 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+          --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
+        pack
+        timeout 110 python -m benchmarks.bench_learner --batch-sizes 256 512 --skip-loop \
+          --updates 200 --out "$out/learner.json" 2> "$out/learner.log" ;;
   s25c) sim warp 100 walker_walk
-        anchor ppo walker_walk 1.5 320 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a to s25c, s7s, s9s)"; exit 2 ;;
+        anchor sac cartpole_swingup 0.75 150 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
