@@ -32,6 +32,8 @@ from tasks.registry import get_task
     (dict(min_replay_size=2_000_000), "min_replay_size (2000000) must be <= replay_size"),
     (dict(mog_init="quantiles"), "mog_init must be one of zero, support, got 'quantiles'"),
     (dict(mog_priority="loss"), "mog_priority must be one of mean_td, kl, got 'loss'"),
+    (dict(mog_samples=0), "mog_samples must be >= 1, got 0"),
+    (dict(mog_min_scale=0.0), "mog_min_scale must be > 0, got 0.0"),
     (dict(importance_anneal_steps=-1), "importance_anneal_steps must be >= 0, got -1"),
     (dict(priority_floor=0.0), "priority_floor must be > 0, got 0.0"),
     (dict(importance_exponent=1.5, importance_anneal_steps=100),

@@ -349,6 +349,8 @@ def test_make_head():
     make_head("mixture_of_gaussians", **kw, mog_init="wide")
   assert make_head("mixture_of_gaussians", **kw).priority == "mean_td"
   assert make_head("mixture_of_gaussians", **kw, mog_priority="kl").priority == "kl"
+  mog = make_head("mixture_of_gaussians", **kw, mog_samples=7, mog_min_scale=0.5)
+  assert (mog.num_samples, mog.min_scale) == (7, 0.5)
   assert make_head("scalar", **kw) == ScalarHead()
   with pytest.raises(ValueError) as e:
     make_head("quantile", **kw)

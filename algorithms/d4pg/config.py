@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Literal
 
-from algorithms.d4pg.heads import HEADS, MOG_INITS, MOG_PRIORITIES
+from algorithms.d4pg.heads import HEADS, MOG_INITS, MOG_PRIORITIES, MixtureOfGaussiansHead
 from algorithms.d4pg.replay import MIN_PRIORITY
 
 
@@ -32,6 +32,11 @@ class D4PGConfig:
   (evenly over [v_min, v_max], each as wide as its 1/M slice, as the categorical head starts
   near-uniform over its support; no better on cartpole_swingup, benchmarks/results/
   2026-12-18-cpu-s22)."""
+  mog_samples: int = MixtureOfGaussiansHead.num_samples
+  """Target samples per transition in the mixture's sample-based cross-entropy."""
+  mog_min_scale: float = MixtureOfGaussiansHead.min_scale
+  """Floor on each mixture component's standard deviation (heads.MixtureOfGaussiansHead
+  says why there is one); it also bounds the loss's gradient in a mean, ~1 / sigma^2."""
   mog_priority: Literal["mean_td", "kl"] = "mean_td"
   """The mixture's replay priority: 'mean_td', |TD error| of E[Z], or 'kl', the sample
   estimate of KL(target || online), the distributional TD error (heads.py says why the
@@ -103,6 +108,8 @@ class D4PGConfig:
     _check(self.num_atoms >= 2, f"num_atoms must be >= 2, got {self.num_atoms}")
     _check(self.v_min < self.v_max, f"v_min ({self.v_min}) must be < v_max ({self.v_max})")
     _check(self.num_components >= 1, f"num_components must be >= 1, got {self.num_components}")
+    _check(self.mog_samples >= 1, f"mog_samples must be >= 1, got {self.mog_samples}")
+    _check(self.mog_min_scale > 0, f"mog_min_scale must be > 0, got {self.mog_min_scale}")
     _check(self.mog_init in MOG_INITS,
            f"mog_init must be one of {', '.join(MOG_INITS)}, got '{self.mog_init}'")
     _check(self.mog_priority in MOG_PRIORITIES,

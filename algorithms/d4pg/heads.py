@@ -414,12 +414,15 @@ class MixtureOfGaussiansHead:
 
 def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
               v_max: float = 150., num_components: int = 5,
-              mog_init: str = "zero", mog_priority: str = "mean_td") -> CriticHead:
+              mog_init: str = "zero", mog_priority: str = "mean_td",
+              mog_samples: int = MixtureOfGaussiansHead.num_samples,
+              mog_min_scale: float = MixtureOfGaussiansHead.min_scale) -> CriticHead:
   """Builds the critic head called ``name`` (one of ``HEADS``).
 
   Arguments a head does not use are ignored, so one config can carry them all.
   ``mog_init`` = "support" starts the mixture's components over [v_min, v_max];
-  ``mog_priority`` is the mixture's replay priority (one of ``MOG_PRIORITIES``).
+  ``mog_priority`` is the mixture's replay priority (one of ``MOG_PRIORITIES``);
+  ``mog_samples`` and ``mog_min_scale`` are its ``num_samples`` and ``min_scale``.
   """
   if name == "categorical":
     return CategoricalHead(num_atoms=num_atoms, v_min=v_min, v_max=v_max)
@@ -427,7 +430,7 @@ def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
     if mog_init not in MOG_INITS:
       raise ValueError(f"unknown mog_init {mog_init!r}. Valid: {', '.join(MOG_INITS)}")
     return MixtureOfGaussiansHead(
-        num_components=num_components,
+        num_components=num_components, num_samples=mog_samples, min_scale=mog_min_scale,
         init_range=(v_min, v_max) if mog_init == "support" else None,
         priority=mog_priority)
   if name == "scalar":

@@ -83,7 +83,8 @@ class D4PG(sharding.Sharded):
     c = self.config
     return make_head(c.critic, num_atoms=c.num_atoms, v_min=c.v_min, v_max=c.v_max,
                      num_components=c.num_components, mog_init=c.mog_init,
-                     mog_priority=c.mog_priority)
+                     mog_priority=c.mog_priority, mog_samples=c.mog_samples,
+                     mog_min_scale=c.mog_min_scale)
 
   @property
   def actor_net(self) -> DeterministicActor:
