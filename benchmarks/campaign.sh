@@ -203,7 +203,17 @@ case $part in
           --updates 200 --out "$out/learner.json" 2> "$out/learner.log" ;;
   s25c) sim warp 100 walker_walk
         anchor sac cartpole_swingup 0.75 150 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s7s, s9s)"; exit 2 ;;
+  # s25d: what of s25a-s25c fits one call of ~580 s (the budget failed starts left: ~880 s):
+  # issue 3's table in one call (the learner, Brax SAC, the loop split) and the mjx sims.
+  s25d) sim mjx 120 cheetah_run humanoid_run
+        timeout 190 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+          --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
+        pack
+        timeout 100 python -m benchmarks.bench_learner --batch-sizes 256 512 --skip-loop \
+          --updates 200 --out "$out/learner.json" 2> "$out/learner.log"
+        pack
+        anchor sac cartpole_swingup 0.75 130 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
