@@ -56,6 +56,18 @@ candidates() {  # candidates [LIMIT_S]
     --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
   pack
 }
+# Issue 3's table: the loop at K = 4096 and 1024, batch 4096, timed and traced by scope; the
+# learner at batch 256 / 512, prioritized and uniform (Brax SAC's rate beside it: anchor sac).
+loop_split() {  # loop_split LIMIT_S
+  timeout "$1" python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+    --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
+  pack
+}
+learner_rows() {  # learner_rows LIMIT_S
+  timeout "$1" python -m benchmarks.bench_learner --batch-sizes 256 512 --skip-loop \
+    --updates 200 --out "$out/learner.json" 2> "$out/learner.log"
+  pack
+}
 loop_traces() {
   timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
     --num-envs 4096 1024 --iterations 3 --loop-candidates graph_while --trace \
@@ -196,22 +208,15 @@ case $part in
   # batch 256 / 512, prioritized and uniform. s25b: s24. s25c: walker_walk's warp row, and
   # Brax SAC's updates/s on the same card as s25a's learner.
   s25a) sim mjx 150 cheetah_run humanoid_run
-        timeout 200 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-          --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
-        pack
-        timeout 110 python -m benchmarks.bench_learner --batch-sizes 256 512 --skip-loop \
-          --updates 200 --out "$out/learner.json" 2> "$out/learner.log" ;;
+        loop_split 200
+        learner_rows 110 ;;
   s25c) sim warp 100 walker_walk
         anchor sac cartpole_swingup 0.75 150 ;;
   # s25d: what of s25a-s25c fits one call of ~580 s (the budget failed starts left: ~880 s):
   # issue 3's table in one call (the learner, Brax SAC, the loop split) and the mjx sims.
   s25d) sim mjx 120 cheetah_run humanoid_run
-        timeout 190 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-          --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
-        pack
-        timeout 100 python -m benchmarks.bench_learner --batch-sizes 256 512 --skip-loop \
-          --updates 200 --out "$out/learner.json" 2> "$out/learner.log"
-        pack
+        loop_split 190
+        learner_rows 100
         anchor sac cartpole_swingup 0.75 130 ;;
   *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s7s, s9s)"; exit 2 ;;
 esac
