@@ -104,8 +104,7 @@ def _host_cpu() -> dict[str, object]:
 def device_info() -> dict[str, object]:
   d = jax.devices()[0]
   return {"device": "cpu" if d.platform == "cpu" else d.device_kind,
-          "device_platform": d.platform, "device_count": jax.device_count(),
-          **_host_cpu()}
+          "device_platform": d.platform, "device_count": jax.device_count(), **_host_cpu()}
 
 
 def meta(backend: str) -> dict[str, object]:

@@ -25,7 +25,7 @@ class D4PGConfig:
   """Lower end of the categorical support (per task: reward range x horizon)."""
   v_max: float = 150.0
   """Upper end of the categorical support."""
-  num_components: int = 5
+  num_components: int = MixtureOfGaussiansHead.num_components
   """Gaussians in the mixture critic."""
   mog_init: Literal["zero", "support"] = "zero"
   """Where the mixture's components start: 'zero' (means near 0, sigma ~0.7) or 'support'

@@ -413,7 +413,8 @@ class MixtureOfGaussiansHead:
 
 
 def make_head(name: str, *, num_atoms: int = 51, v_min: float = -150.,
-              v_max: float = 150., num_components: int = 5,
+              v_max: float = 150.,
+              num_components: int = MixtureOfGaussiansHead.num_components,
               mog_init: str = "zero", mog_priority: str = "mean_td",
               mog_samples: int = MixtureOfGaussiansHead.num_samples,
               mog_min_scale: float = MixtureOfGaussiansHead.min_scale) -> CriticHead:
