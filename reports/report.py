@@ -162,22 +162,24 @@ def throughput_table(runs: Sequence[Run]) -> Table:
   return header, rows
 
 
-def normalised_scores(runs: Sequence[Run]) -> tuple[dict[str, dict[str, np.ndarray]], list[str]]:
-  """``variant -> task -> normalised final returns`` and the tasks left out (no max known)."""
+def normalised_scores(runs: Sequence[Run], last: int = 1
+                      ) -> tuple[dict[str, dict[str, np.ndarray]], list[str]]:
+  """``variant -> task -> normalised returns`` (each run's mean over its ``last`` evaluations,
+  as ``final_returns``) and the tasks left out (no max known)."""
   out: dict[str, dict[str, np.ndarray]] = {}
   skipped = set()
   for (variant, task), rs in group_by(runs, "variant", "task").items():
     if stats.max_return(task) is None:
       skipped.add(task)
       continue
-    scores = final_returns(rs)
+    scores = final_returns(rs, last)
     if scores.size:
       out.setdefault(variant, {})[task] = scores / stats.max_return(task)
   return out, sorted(skipped)
 
 
 def aggregate_table(scores: Mapping[str, Mapping[str, np.ndarray]], seed: int = 0) -> Table:
-  """IQM and mean of normalised final scores, and P(variant > d4pg), stratified bootstrap."""
+  """IQM and mean of normalised scores, and P(variant > d4pg), stratified bootstrap."""
   header = ["variant", "tasks", "runs", "IQM [95 % CI]", "mean [95 % CI]",
             f"P(variant > {BASELINE_VARIANT}) [95 % CI]"]
   rows = []
@@ -265,6 +267,10 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
       ("Time to reach return threshold (mean-over-seeds curve)", threshold_table(runs, thr)),
       ("Throughput", throughput_table(runs)),
       ("Aggregates over tasks (normalised final scores)", aggregate_table(scores, seed)),
+      # A policy's return can swing by hundreds from one snapshot to the next (benchmarks/
+      # results/2026-12-19-cpu-s26/), so the final evaluation alone is a noisy score.
+      (f"Aggregates over tasks (normalised mean of each run's last {LATE_EVALS} evaluations)",
+       aggregate_table(normalised_scores(runs, LATE_EVALS)[0], seed)),
       ("Runs", runs_table(runs)),
   ]
 

@@ -299,6 +299,14 @@ def test_aggregates_and_probability_of_improvement(runs_root):
   assert ddpg[5].startswith("0.00")  # DDPG is dominated by D4PG on cartpole
 
 
+def test_aggregates_of_the_last_evaluations(runs_root):
+  """d4pg's cartpole runs end 700 / 800 / 900 after 500: their last-2 means are 600 / 650 /
+  700, normalised by 1000; walker_walk's (200, 950) give 575."""
+  scores, _ = report.normalised_scores(load_runs([runs_root]), last=2)
+  np.testing.assert_allclose(sorted(scores["d4pg"]["cartpole_swingup"]), [0.6, 0.65, 0.7])
+  np.testing.assert_allclose(scores["d4pg"]["walker_walk"], [0.575] * 3)
+
+
 def test_report_outputs(built):
   out = built.parent
   assert built.name == "index.html" and built.stat().st_size > 1000
