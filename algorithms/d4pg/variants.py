@@ -18,6 +18,8 @@ from algorithms.d4pg.learner import D4PG
 from tasks.env import BatchedEnv
 from tasks.spec import TaskSpec
 
+__all__ = ["CONFIG", "build", "defaults"]  # the hooks the registry reads
+
 CONFIG = D4PGConfig
 VARIANTS = ("d4pg", "d3pg", "ddpg")
 

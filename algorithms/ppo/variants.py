@@ -14,8 +14,10 @@ from __future__ import annotations
 import dataclasses
 
 from algorithms.common.networks import TERRAIN_LAYERS
-from algorithms.ppo.ppo import PPOConfig, build  # noqa: F401
+from algorithms.ppo.ppo import PPOConfig, build
 from tasks.spec import TaskSpec
+
+__all__ = ["CONFIG", "build", "defaults"]  # the hooks the registry reads
 
 CONFIG = PPOConfig
 

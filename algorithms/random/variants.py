@@ -1,6 +1,8 @@
 """Registry hooks for the random baseline."""
 
-from algorithms.random.random_policy import RandomConfig, build  # noqa: F401
+from algorithms.random.random_policy import RandomConfig, build
+
+__all__ = ["CONFIG", "build", "defaults"]  # the hooks the registry reads
 
 CONFIG = RandomConfig
 
