@@ -310,7 +310,9 @@ def test_aggregates_of_the_last_evaluations(runs_root):
 def test_report_outputs(built):
   out = built.parent
   assert built.name == "index.html" and built.stat().st_size > 1000
-  assert (out / "summary.md").read_text().startswith("# d4pg-bench report")
+  summary = (out / "summary.md").read_text()
+  assert summary.startswith("# d4pg-bench report")
+  assert "## Aggregates over tasks (normalised mean of each run's last 3 evaluations)" in summary
   for name in ("returns_vs_wall_clock_s", "returns_vs_actor_steps", "critic_comparison",
                "performance_profile"):
     for ext in ("png", "svg"):
