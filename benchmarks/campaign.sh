@@ -50,7 +50,7 @@ sim() {  # sim BACKEND LIMIT_S TASKS...
 }
 
 # The learner's candidates for fewer kernels (bench_learner.CANDIDATES) at batch 512, each
-# traced; and the loop at K = 4096 and 1024, batch 4096, timed and traced by scope.
+# traced.
 candidates() {  # candidates [LIMIT_S]
   timeout "${1:-270}" python -m benchmarks.bench_learner --batch-sizes 512 --candidates --skip-loop \
     --updates 200 --trace --out "$out/learner.json" 2> "$out/learner.log"
@@ -58,9 +58,10 @@ candidates() {  # candidates [LIMIT_S]
 }
 # Issue 3's table: the loop at K = 4096 and 1024, batch 4096, timed and traced by scope; the
 # learner at batch 256 / 512, prioritized and uniform (Brax SAC's rate beside it: anchor sac).
-loop_split() {  # loop_split LIMIT_S
-  timeout "$1" python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-    --num-envs 4096 1024 --iterations 3 --trace --out "$out/loop.json" 2> "$out/loop.log"
+loop_split() {  # loop_split LIMIT_S [MORE BENCH_LEARNER FLAGS...]
+  local limit=$1; shift
+  timeout "$limit" python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
+    --num-envs 4096 1024 --iterations 3 --trace "$@" --out "$out/loop.json" 2> "$out/loop.log"
   pack
 }
 learner_rows() {  # learner_rows LIMIT_S
@@ -68,11 +69,8 @@ learner_rows() {  # learner_rows LIMIT_S
     --updates 200 --out "$out/learner.json" 2> "$out/learner.log"
   pack
 }
-loop_traces() {
-  timeout 260 python -m benchmarks.bench_learner --batch-sizes --loop-batch-sizes 4096 \
-    --num-envs 4096 1024 --iterations 3 --loop-candidates graph_while --trace \
-    --out "$out/loop.json" 2> "$out/loop.log"
-  pack
+loop_traces() {  # the loop split with the graph_while candidate beside it
+  loop_split 260 --loop-candidates graph_while
 }
 
 case $part in
