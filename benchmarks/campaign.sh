@@ -20,6 +20,15 @@ pack() {  # written aside and renamed: a pack cut off mid-write never replaces a
 packer=$!
 trap "kill $packer 2>/dev/null" EXIT
 export PYTHONUNBUFFERED=1
+# The device image lacks some of the project's pure-Python dependencies (tyro and what it
+# needs: session 27's first PPO and anchor runs died on the import).
+# `benchmarks/device_extra.sh` downloads their wheels into .device/extra on this side; a
+# machine's first call carries that folder, and they go in beside install.sh's wheels (only
+# there: elsewhere the site folder does not exist).
+site=${DEVICE_SITE:-/root/site}
+if [ -d "$site" ] && compgen -G ".device/extra/*.whl" > /dev/null && ! python3 -c "import tyro" 2>/dev/null; then
+  python3 -m pip install -q --no-index --no-deps --no-compile --target "$site" .device/extra/*.whl
+fi
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.txt" 2>&1
 date -u +%FT%TZ > "$out/date.txt"
 
@@ -216,7 +225,20 @@ case $part in
         loop_split 190
         learner_rows 100
         anchor sac cartpole_swingup 0.75 130 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s7s, s9s)"; exit 2 ;;
+  # Session 27 ran s25a, s24 (tyro missing: no run), s25c and, once the wheels were in, s24,
+  # Brax SAC on cartpole_swingup and s7s on one H200 (results/2026-12-20-h200-s27/). Left:
+  # humanoid_run's mjx row (s25a's limit ended in cheetah_run's), the per-seed speed of our
+  # PPO against Brax's on that card (s24 ran 3 seeds in one program against Brax's one), and
+  # walker_walk past Brax's 800 at 19.7M steps with Brax's other two seeds (our 3 seeds had
+  # 59-91 at 8.8M steps, Brax's seed 0 201 at 9.8M). Then the learner's candidates and s10-s14.
+  s28a) sim mjx 280 humanoid_run
+        SEEDS=1 train ppo cartpole_swingup 0.5 110 ppo_1seed
+        SEEDS=1 train ppo walker_walk 0.5 140 ppo_1seed ;;
+  s28b) train ppo walker_walk 2.5 290
+        SEED=1 anchor ppo walker_walk 1.5 240 ;;
+  s28c) SEED=2 anchor ppo walker_walk 1.5 240
+        candidates 280 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
