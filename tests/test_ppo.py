@@ -198,6 +198,87 @@ def test_normaliser_mask_drops_samples():
   np.testing.assert_allclose([empty.count, empty.mean[0], empty.var[0]], [0.0, 0.0, 1.0])
 
 
+# ---------------------------------------------------------------- GAE per minibatch
+
+
+def _toy_env(episode_length: int = 5):
+  """Random starts, a reward for actions near 0.5, a termination when obs[0] passes 1.2 and
+  truncations every ``episode_length`` steps: both kinds of episode end inside an unroll."""
+  from helpers import ToyState, make_toy_env
+
+  def reset(key):
+    return ToyState(obs=jax.random.normal(key, (3,)), reward=jnp.float32(0),
+                    done=jnp.float32(0), t=jnp.float32(0))
+
+  def step(s, action):
+    t = s.t + 1
+    obs = jnp.stack([s.obs[0] + 0.3 * action[0], jnp.sin(t + s.obs[1]), s.obs[2]])
+    return ToyState(obs=obs, reward=1.0 - jnp.square(action[0] - 0.5),
+                    done=(obs[0] > 1.2).astype(jnp.float32), t=t)
+
+  return make_toy_env("pendulum_swingup", episode_length, reset, step)
+
+
+def test_unrolls_are_consecutive_steps_of_one_env():
+  cfg = PPOConfig(num_envs=2, unroll_length=3, batch_size=2, num_minibatches=3,
+                  gae_per_minibatch=True)
+  assert cfg.num_unrolls == 3
+  step_id = (10 * jnp.arange(9)[:, None] + jnp.arange(2)[None]).astype(jnp.float32)  # 10 t + k
+  rollout = ppo.Rollout(obs=jnp.repeat(step_id[..., None], 3, -1), raw_action=step_id[..., None],
+                        log_prob=step_id, reward=step_id, termination=0 * step_id,
+                        truncation=0 * step_id, next_obs=jnp.repeat(step_id[..., None], 3, -1) + 1)
+  unrolls = build(_toy_env(), cfg)._make_unrolls(normalization.init(3), rollout)
+  assert unrolls.log_prob.shape == (3, 6) and unrolls.obs.shape == (3, 6, 3)
+  for column in range(6):  # column u K + k: steps u L .. u L + L - 1 of env k
+    u, k = divmod(column, 2)
+    want = [10 * (3 * u + i) + k for i in range(3)]
+    np.testing.assert_array_equal(unrolls.log_prob[:, column], want)
+    np.testing.assert_array_equal(unrolls.next_obs[:, column, 0], np.add(want, 1))
+
+
+def test_gae_per_minibatch_with_one_unroll_is_the_per_rollout_loss():
+  """With one unroll per env taken as one minibatch, the value net of the step is the one
+  that collected the rollout: both ways give the same advantages, loss and gradient."""
+  base = dict(num_envs=4, unroll_length=12, batch_size=4, num_minibatches=1,
+              policy_layer_sizes=(8,), value_layer_sizes=(8,))
+  env = _toy_env()
+  per_rollout, per_minibatch = (build(env, PPOConfig(**base, gae_per_minibatch=flag))
+                                for flag in (False, True))
+  state = per_rollout.init(jax.random.PRNGKey(0))
+  _, rollout, _ = per_rollout._rollout(state, jax.random.PRNGKey(1))
+  assert float(rollout.truncation.sum()) > 0 and float(rollout.termination.sum()) > 0
+  stats = normalization.update(state.obs_stats, rollout.obs)
+  batch, batch_metrics = per_rollout._make_batch(state.params.value, stats, rollout)
+  unrolls = per_minibatch._make_unrolls(stats, rollout)
+  # One step later the value net has moved: perturb it, so that the two ways must differ.
+  moved = state.params.replace(value=jax.tree.map(lambda x: x + 0.1, state.params.value))
+  key = jax.random.PRNGKey(2)
+  (loss_a, metrics_a), grad_a = jax.value_and_grad(per_rollout._loss, has_aux=True)(
+      state.params, batch, key)
+  (loss_b, metrics_b), grad_b = jax.value_and_grad(per_minibatch._loss, has_aux=True)(
+      state.params, unrolls, key)
+  np.testing.assert_allclose(loss_a, loss_b, rtol=1e-5)
+  for a, b in zip(jax.tree.leaves(grad_a), jax.tree.leaves(grad_b)):
+    np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)
+  for name in ("value_mean", "advantage_std", "explained_variance"):
+    np.testing.assert_allclose(batch_metrics[name], metrics_b[name], rtol=1e-5, err_msg=name)
+  loss_moved, _ = per_minibatch._loss(moved, unrolls, key)
+  stale, _ = per_rollout._loss(moved, batch, key)
+  assert abs(float(loss_moved) - float(stale)) > 1e-3  # advantages follow the value net
+
+
+def test_gae_per_minibatch_trains_under_vmap():
+  cfg = PPOConfig(num_envs=4, unroll_length=5, batch_size=4, num_minibatches=3,
+                  num_updates_per_batch=2, gae_per_minibatch=True, policy_layer_sizes=(8,),
+                  value_layer_sizes=(8,))
+  algo = build(_toy_env(), cfg)
+  state = jax.jit(jax.vmap(algo.init))(jax.random.split(jax.random.PRNGKey(0), 2))
+  state, metrics = jax.jit(jax.vmap(algo.train_iteration))(state)
+  assert int(state.learner_steps[0]) == 6 and int(state.actor_steps[0]) == 4 * 15
+  for name in ("value_mean", "explained_variance", "policy_loss", "approx_kl"):
+    assert metrics[name].shape == (2,) and np.isfinite(metrics[name]).all(), name
+
+
 # ---------------------------------------------------------------- config and defaults
 
 
@@ -215,6 +296,11 @@ def test_normaliser_mask_drops_samples():
 def test_impossible_config_raises(field, value, message):
   with pytest.raises(ValueError, match=message):
     PPOConfig(**{field: value})
+
+
+def test_gae_per_minibatch_refuses_a_clipped_value_loss():
+  with pytest.raises(ValueError, match="V_old"):
+    PPOConfig(gae_per_minibatch=True, value_clipping_epsilon=0.2)
 
 
 def test_dm_control_defaults_match_playground():

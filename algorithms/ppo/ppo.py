@@ -10,6 +10,11 @@ One ``train_iteration`` is one PPO iteration, a single pure program:
 4. ``num_updates_per_batch`` epochs, each a fresh shuffle of the transitions into
    ``num_minibatches`` minibatches and one Adam step on each (nested ``lax.scan``).
 
+With ``gae_per_minibatch`` (Brax PPO's way) step 3 is skipped: the rollout is cut into its
+unrolls of ``unroll_length`` steps, the epochs shuffle whole unrolls, and each minibatch's
+loss computes its own GAE with the value net as it is at that step, bootstrapping at the end
+of every unroll.
+
 The loss of a minibatch is
 
   L = L_clip(rho, A_hat) + c_V L_V - c_H H[pi],   rho = exp(log pi(a|x) - log pi_old(a|x)),
@@ -26,6 +31,7 @@ averaged over devices, so every device takes the step the whole minibatch gives.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import chex
@@ -75,6 +81,10 @@ class PPOConfig:
   """Whiten observations with running statistics of everything seen (Playground: True)."""
   normalize_advantage: bool = True
   """Standardise advantages within each minibatch (Brax PPO default: True)."""
+  gae_per_minibatch: bool = False
+  """Compute GAE in every minibatch, over whole unrolls, with the value net of that step
+  (Brax PPO), instead of once per rollout with the value net that collected it. The epochs
+  then shuffle unrolls, not transitions, and there is no V_old for a clipped value loss."""
   max_grad_norm: float | None = None
   """Clip the global gradient norm to this; None: no clipping (Brax default; Playground
   sets none for DM Control)."""
@@ -113,6 +123,9 @@ class PPOConfig:
            f"clipping_epsilon must be > 0, got {self.clipping_epsilon}")
     _check(self.value_clipping_epsilon is None or self.value_clipping_epsilon > 0,
            f"value_clipping_epsilon must be > 0 or None, got {self.value_clipping_epsilon}")
+    _check(not (self.gae_per_minibatch and self.value_clipping_epsilon is not None),
+           "value_clipping_epsilon needs V_old, which gae_per_minibatch does not keep: "
+           "set one of them")
     _check(self.entropy_cost >= 0, f"entropy_cost must be >= 0, got {self.entropy_cost}")
     _check(self.value_loss_coefficient > 0,
            f"value_loss_coefficient must be > 0, got {self.value_loss_coefficient}")
@@ -203,6 +216,21 @@ class Batch:
   """V_old(x_tm1), for the clipped value loss."""
 
 
+@flax.struct.dataclass
+class Unrolls:
+  """[L, N, ...] unrolls of L = ``unroll_length`` consecutive steps of one env, N = K x
+  ``num_unrolls`` of them, that the epochs shuffle whole (``gae_per_minibatch``)."""
+  obs: jax.Array
+  """Normalised x_tm1."""
+  next_obs: jax.Array
+  """Normalised x_t, the true next state."""
+  raw_action: jax.Array
+  log_prob: jax.Array
+  reward: jax.Array
+  termination: jax.Array
+  truncation: jax.Array
+
+
 @dataclasses.dataclass(frozen=True)
 class PPO(sharding.Sharded):
   env: BatchedEnv
@@ -267,7 +295,10 @@ class PPO(sharding.Sharded):
     if cfg.normalize_observations:
       obs_stats = normalization.update(obs_stats, rollout.obs,
                                        axis_name=self.shards.axis_name)
-    batch, batch_metrics = self._make_batch(state.params.value, obs_stats, rollout)
+    if cfg.gae_per_minibatch:
+      batch, batch_metrics = self._make_unrolls(obs_stats, rollout), {}
+    else:
+      batch, batch_metrics = self._make_batch(state.params.value, obs_stats, rollout)
 
     (params, opt_state), update_metrics = jax.lax.scan(
         lambda carry, k: self._epoch(carry, batch, k), (state.params, state.opt_state),
@@ -313,45 +344,82 @@ class PPO(sharding.Sharded):
                                        result.nonfinite, shards)
     return env_state, rollout, metrics
 
+  def _values(self, value_params, obs_tm1: jax.Array, obs_t: jax.Array,
+              truncation: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """V(x_tm1), V(x_t) of time-major [T, B] steps (``rollout_values``)."""
+    value_fn = functools.partial(self._value_net.apply, value_params)
+    return rollout_values(value_fn, obs_tm1, obs_t, truncation, self.env.spec.episode_length)
+
+  def _advantages(self, reward, termination, truncation, v_tm1, v_t):
+    """GAE advantages and lambda-returns [T, B] of time-major steps (values as constants)."""
+    cfg = self.config
+    v_tm1, v_t = jax.lax.stop_gradient((v_tm1, v_t))
+    not_terminated = 1.0 - termination
+    not_done = not_terminated * (1.0 - truncation)
+    advantages = losses.generalized_advantage_estimation(
+        r_t=reward * cfg.reward_scaling, discount_t=cfg.discount * not_terminated,
+        trace_t=cfg.discount * not_done, v_tm1=v_tm1, v_t=v_t, lambda_=cfg.gae_lambda)
+    return advantages, advantages + v_tm1
+
+  def _value_metrics(self, v_tm1, advantages, returns, mean=jnp.mean, var=jnp.var):
+    return {
+        "value_mean": mean(jnp.mean(v_tm1)),
+        "advantage_std": jnp.sqrt(var(advantages)),
+        "explained_variance": 1.0 - var(returns - v_tm1) / (var(returns) + 1e-8),
+    }
+
   def _make_batch(self, value_params, obs_stats, rollout: Rollout):
     """Advantages and lambda-returns of the rollout, flattened to transitions."""
-    cfg = self.config
     obs_tm1 = normalization.normalize(obs_stats, rollout.obs)
     obs_t = normalization.normalize(obs_stats, rollout.next_obs)
-    v_tm1, v_t = rollout_values(lambda x: self._value_net.apply(value_params, x), obs_tm1,
-                                obs_t, rollout.truncation, self.env.spec.episode_length)
-    not_terminated = 1.0 - rollout.termination
-    not_done = not_terminated * (1.0 - rollout.truncation)
-    advantages = losses.generalized_advantage_estimation(
-        r_t=rollout.reward * cfg.reward_scaling, discount_t=cfg.discount * not_terminated,
-        trace_t=cfg.discount * not_done, v_tm1=v_tm1, v_t=v_t, lambda_=cfg.gae_lambda)
-    returns = advantages + v_tm1
+    v_tm1, v_t = self._values(value_params, obs_tm1, obs_t, rollout.truncation)
+    advantages, returns = self._advantages(rollout.reward, rollout.termination,
+                                           rollout.truncation, v_tm1, v_t)
     flat = lambda x: jnp.reshape(x, (-1,) + x.shape[2:])
     batch = Batch(obs=flat(obs_tm1), raw_action=flat(rollout.raw_action),
                   log_prob=flat(rollout.log_prob), advantage=flat(advantages),
                   returns=flat(returns), value=flat(v_tm1))
-    var = self.shards.var  # over all devices' rollouts
-    metrics = {
-        "value_mean": self.shards.mean(jnp.mean(v_tm1)),
-        "advantage_std": jnp.sqrt(var(advantages)),
-        "explained_variance": 1.0 - var(returns - v_tm1) / (var(returns) + 1e-8),
-    }
+    # Over all devices' rollouts.
+    metrics = self._value_metrics(v_tm1, advantages, returns, self.shards.mean, self.shards.var)
     return batch, metrics
 
-  def _epoch(self, carry, batch: Batch, key: jax.Array):
+  def _make_unrolls(self, obs_stats, rollout: Rollout) -> Unrolls:
+    """The rollout [U L, K, ...] as its U K unrolls [L, U K, ...]; unroll u of env k is
+    column u K + k."""
+    length = self.config.unroll_length
+
+    def cut(x):
+      x = jnp.reshape(x, (-1, length) + x.shape[1:])  # [U, L, K, ...]
+      x = jnp.swapaxes(x, 0, 1)  # [L, U, K, ...]
+      return jnp.reshape(x, (length, -1) + x.shape[3:])
+
+    return jax.tree.map(cut, Unrolls(
+        obs=normalization.normalize(obs_stats, rollout.obs),
+        next_obs=normalization.normalize(obs_stats, rollout.next_obs),
+        raw_action=rollout.raw_action, log_prob=rollout.log_prob, reward=rollout.reward,
+        termination=rollout.termination, truncation=rollout.truncation))
+
+  def _epoch(self, carry, batch: Batch | Unrolls, key: jax.Array):
     """One shuffle of the batch into minibatches, one gradient step on each.
 
-    On D devices each shuffles its own transitions into its B / D share of every minibatch.
+    Shuffles transitions (``Batch``, axis 0) or whole unrolls (``Unrolls``, axis 1). On D
+    devices each shuffles its own into its B / D share of every minibatch.
     """
     cfg, shards = self.config, self.shards
     perm_key, loss_key = map(shards.fold_in, jax.random.split(key))
-    size = shards.local(cfg.minibatch_size)
-    perm = jax.random.permutation(perm_key, batch.advantage.shape[0])
+    axis = 1 if cfg.gae_per_minibatch else 0
+    size = shards.local(cfg.batch_size if cfg.gae_per_minibatch else cfg.minibatch_size)
+    perm = jax.random.permutation(perm_key, batch.log_prob.shape[axis])
     chex.assert_shape(perm, (cfg.num_minibatches * size,))
-    minibatches = jax.tree.map(
-        lambda x: jnp.reshape(x[perm], (cfg.num_minibatches, size) + x.shape[1:]), batch)
+
+    def split(x):  # [..., M size, ...] -> [M, ..., size, ...]
+      x = jnp.take(x, perm, axis=axis)
+      x = jnp.reshape(x, x.shape[:axis] + (cfg.num_minibatches, size) + x.shape[axis + 1:])
+      return jnp.moveaxis(x, axis, 0)
+
     return jax.lax.scan(self._sgd_step, carry,
-                        (minibatches, jax.random.split(loss_key, cfg.num_minibatches)))
+                        (jax.tree.map(split, batch),
+                         jax.random.split(loss_key, cfg.num_minibatches)))
 
   def _sgd_step(self, carry, xs):
     params, opt_state = carry
@@ -362,19 +430,35 @@ class PPO(sharding.Sharded):
     params = optax.apply_updates(params, updates)
     return (params, opt_state), {**metrics, "grad_norm": optim.global_norm(grads)}
 
-  def _loss(self, params: PPOParams, mb: Batch, key: jax.Array):
+  def _unroll_targets(self, value_params, mb: Unrolls) -> tuple[Batch, jax.Array, dict]:
+    """A minibatch of unrolls as transitions, with GAE under the current value net; and
+    V(x_tm1) with its gradient, for the value loss (``gae_per_minibatch``)."""
+    v_tm1, v_t = self._values(value_params, mb.obs, mb.next_obs, mb.truncation)
+    advantages, returns = self._advantages(mb.reward, mb.termination, mb.truncation, v_tm1, v_t)
+    metrics = self._value_metrics(jax.lax.stop_gradient(v_tm1), advantages, returns)
+    flat = lambda x: jnp.reshape(x, (-1,) + x.shape[2:])
+    batch = Batch(obs=flat(mb.obs), raw_action=flat(mb.raw_action), log_prob=flat(mb.log_prob),
+                  advantage=flat(advantages), returns=flat(returns),
+                  value=jax.lax.stop_gradient(flat(v_tm1)))
+    return batch, flat(v_tm1), metrics
+
+  def _loss(self, params: PPOParams, mb: Batch | Unrolls, key: jax.Array):
     cfg = self.config
+    if cfg.gae_per_minibatch:
+      mb, v_tm1, extra = self._unroll_targets(params.value, mb)
+    else:
+      v_tm1, extra = self._value_net.apply(params.value, mb.obs), {}
     out = self._policy_net.apply(params.policy, mb.obs)
     log_ratio = self._dist.log_prob(out, mb.raw_action) - mb.log_prob
     advantages = (self._normalize_advantages(mb.advantage) if cfg.normalize_advantage
                   else mb.advantage)
     policy_loss = losses.clipped_surrogate_loss(log_ratio, advantages, cfg.clipping_epsilon)
-    v_tm1 = self._value_net.apply(params.value, mb.obs)
     value_loss = losses.value_loss(v_tm1, mb.returns, mb.value, cfg.value_clipping_epsilon)
     entropy = jnp.mean(self._dist.entropy(out, key))
     total = policy_loss + cfg.value_loss_coefficient * value_loss - cfg.entropy_cost * entropy
     _, scale = self._dist.loc_scale(out)
     return total, {
+        **extra,
         "total_loss": total,
         "policy_loss": policy_loss,
         "value_loss": value_loss,
