@@ -12,6 +12,7 @@ episodes. Its return is 5 for the untrained policy (a ~ 0) and 10 at a = 0.5.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import pathlib
 import pickle
@@ -29,7 +30,7 @@ import scipy.stats
 from algorithms.common.sharding import AXIS
 from algorithms.d4pg import replay
 from algorithms.d4pg.variants import build as build_d4pg
-from algorithms.ppo.ppo import Batch as PPOBatch, PPOConfig, build as build_ppo
+from algorithms.ppo.ppo import Batch as PPOBatch, PPOConfig, Unrolls, build as build_ppo
 from harness import checkpoint, cli, devices, logs
 from harness import train as train_lib
 from harness.config import RunConfig
@@ -53,7 +54,8 @@ ACTING, LEARNING = 10 * 16, 200 * 16  # actor steps: acting only, then learning
 # No entropy bonus: its one-sample estimate draws other noise on each device.
 TOY_PPO = PPOConfig(num_envs=8, unroll_length=5, batch_size=4, num_minibatches=4,
                     num_updates_per_batch=2, entropy_cost=0.0, policy_layer_sizes=(16, 16),
-                    value_layer_sizes=(16, 16))
+                    value_layer_sizes=(16, 16), gae_per_minibatch=False)
+TOY_PPO_GAE = dataclasses.replace(TOY_PPO, gae_per_minibatch=True)
 
 
 def toy_env() -> BatchedEnv:
@@ -102,6 +104,22 @@ def ppo_inputs(algo):
                 log_prob=-jax.random.uniform(k[2], (n,), minval=0.5, maxval=1.5),
                 advantage=jax.random.normal(k[3], (n,)) + 0.3,
                 returns=jax.random.normal(k[4], (n,)), value=jax.random.normal(k[5], (n,)))
+  return (state.params, state.opt_state), mb
+
+
+def ppo_unroll_inputs(algo):
+  """Parameters, optimiser state and a minibatch of 4 made-up unrolls of 5 steps, with a
+  truncation and a termination in them."""
+  k_state, *k = jax.random.split(jax.random.PRNGKey(7), 6)
+  steps, n = TOY_PPO_GAE.unroll_length, TOY_PPO_GAE.batch_size
+  state = algo.init(k_state)
+  none = jnp.zeros((steps, n))
+  mb = Unrolls(obs=jax.random.normal(k[0], (steps, n, 3)),
+               next_obs=jax.random.normal(k[1], (steps, n, 3)),
+               raw_action=jax.random.normal(k[2], (steps, n, 1)),
+               log_prob=-jax.random.uniform(k[3], (steps, n), minval=0.5, maxval=1.5),
+               reward=jax.random.uniform(k[4], (steps, n)), termination=none.at[3, 2].set(1.0),
+               truncation=none.at[2, 1].set(1.0))
   return (state.params, state.opt_state), mb
 
 
@@ -160,6 +178,13 @@ def _four_device_worker(out: pathlib.Path) -> None:
       lambda c, m: ppo.algo._sgd_step(c, (m, jax.random.PRNGKey(0))), mesh=ppo.mesh,
       in_specs=(P(), P(AXIS)), out_specs=P(), check_vma=False))
   results["ppo_sgd"] = jax.device_get(sgd(carry, mb))
+  # The same with GAE per minibatch: each device holds one of the minibatch's 4 unrolls.
+  ppo_gae = devices.Layout.choose(D, build_ppo(toy_env(), TOY_PPO_GAE))
+  carry, mb = ppo_unroll_inputs(ppo_gae.algo)
+  sgd = jax.jit(jax.shard_map(
+      lambda c, m: ppo_gae.algo._sgd_step(c, (m, jax.random.PRNGKey(0))), mesh=ppo_gae.mesh,
+      in_specs=(P(), P(None, AXIS)), out_specs=P(), check_vma=False))
+  results["ppo_sgd_unrolls"] = jax.device_get(sgd(carry, mb))
   state = ppo.init_program()(jnp.stack([jax.random.PRNGKey(s) for s in range(SEEDS)]))
   ppo_step = ppo.dispatch(ppo.step_program())
   for _ in range(2):
@@ -426,15 +451,18 @@ def test_first_update_on_4_devices_is_the_one_device_update(four_devices, fast_c
                          state.params.actor["params"]["Dense_0"]["kernel"])
 
 
-def test_ppo_minibatch_step_on_4_devices_matches_one(four_devices, fast_compile):
-  """A PPO minibatch of 20 transitions as 4 x 5: the loss terms (advantages normalised over
-  the whole minibatch), the averaged gradient's norm and the new parameters and Adam
-  moments agree."""
-  algo = build_ppo(toy_env(), TOY_PPO)
-  carry, mb = ppo_inputs(algo)
+@pytest.mark.parametrize("config,inputs,result", [
+    (TOY_PPO, ppo_inputs, "ppo_sgd"), (TOY_PPO_GAE, ppo_unroll_inputs, "ppo_sgd_unrolls")])
+def test_ppo_minibatch_step_on_4_devices_matches_one(four_devices, fast_compile, config, inputs,
+                                                     result):
+  """A PPO minibatch of 20 transitions as 4 x 5 (or of 4 unrolls as 4 x 1, each device
+  computing its unroll's GAE): the loss terms (advantages normalised over the whole
+  minibatch), the averaged gradient's norm and the new parameters and Adam moments agree."""
+  algo = build_ppo(toy_env(), config)
+  carry, mb = inputs(algo)
   run = fast_compile(lambda c, m: algo._sgd_step(c, (m, jax.random.PRNGKey(0))), carry, mb)
   want_carry, want = jax.device_get(run(carry, mb))
-  got_carry, got = four_devices()[0]["ppo_sgd"]
+  got_carry, got = four_devices()[0][result]
   tol = dict(rtol=2e-5, atol=1e-7)
   for k in ("total_loss", "policy_loss", "value_loss", "approx_kl", "clip_fraction",
             "grad_norm", "policy_std"):
