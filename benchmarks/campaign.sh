@@ -231,6 +231,9 @@ case $part in
   # PPO against Brax's on that card (s24 ran 3 seeds in one program against Brax's one), and
   # walker_walk past Brax's 800 at 19.7M steps with Brax's other two seeds (our 3 seeds had
   # 59-91 at 8.8M steps, Brax's seed 0 201 at 9.8M). Then the learner's candidates and s10-s14.
+  # Our PPO now computes GAE in every minibatch (gae_per_minibatch, Brax's way: the cause of
+  # the walker gap on the CPU, results/2026-12-20-cpu-s27/), so s24's cartpole_swingup half is
+  # rerun for ours (s28d), beside Brax SAC on walker_walk.
   s28a) sim mjx 280 humanoid_run
         SEEDS=1 train ppo cartpole_swingup 0.5 110 ppo_1seed
         SEEDS=1 train ppo walker_walk 0.5 140 ppo_1seed ;;
@@ -238,7 +241,9 @@ case $part in
         SEED=1 anchor ppo walker_walk 1.5 240 ;;
   s28c) SEED=2 anchor ppo walker_walk 1.5 240
         candidates 280 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28c, s7s, s9s)"; exit 2 ;;
+  s28d) train ppo cartpole_swingup 0.75 130
+        anchor sac walker_walk 1.5 260 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

@@ -5,15 +5,16 @@ One ``train_iteration`` is one PPO iteration, a single pure program:
 1. act for ``rollout_length`` = unroll_length * num_unrolls steps in each of the K envs with
    the current stochastic policy (``lax.scan``), recording pre-squash actions and log pi_old;
 2. merge the rollout's observations into the running normaliser;
-3. compute V(x_tm1), V(x_t) (x_t the true next state) once (``rollout_values``: one pass,
-   not two), then GAE advantages and lambda-returns over the whole rollout;
-4. ``num_updates_per_batch`` epochs, each a fresh shuffle of the transitions into
-   ``num_minibatches`` minibatches and one Adam step on each (nested ``lax.scan``).
+3. cut the rollout into its unrolls of ``unroll_length`` steps;
+4. ``num_updates_per_batch`` epochs, each a fresh shuffle of the unrolls into
+   ``num_minibatches`` minibatches and one Adam step on each (nested ``lax.scan``); each
+   minibatch's loss first computes V(x_tm1), V(x_t) (x_t the true next state;
+   ``rollout_values``: one pass, not two) with the value net as it is at that step, then GAE
+   advantages and lambda-returns over each unroll, bootstrapping at its end (Brax PPO's way).
 
-With ``gae_per_minibatch`` (Brax PPO's way) step 3 is skipped: the rollout is cut into its
-unrolls of ``unroll_length`` steps, the epochs shuffle whole unrolls, and each minibatch's
-loss computes its own GAE with the value net as it is at that step, bootstrapping at the end
-of every unroll.
+With ``gae_per_minibatch=False``, steps 3-4 are instead: the values and GAE once, over the
+whole rollout, with the value net that collected it; then epochs that shuffle single
+transitions.
 
 The loss of a minibatch is
 
@@ -81,10 +82,12 @@ class PPOConfig:
   """Whiten observations with running statistics of everything seen (Playground: True)."""
   normalize_advantage: bool = True
   """Standardise advantages within each minibatch (Brax PPO default: True)."""
-  gae_per_minibatch: bool = False
+  gae_per_minibatch: bool = True
   """Compute GAE in every minibatch, over whole unrolls, with the value net of that step
-  (Brax PPO), instead of once per rollout with the value net that collected it. The epochs
-  then shuffle unrolls, not transitions, and there is no V_old for a clipped value loss."""
+  (Brax PPO), instead of once per rollout with the value net that collected it; then the
+  epochs shuffle unrolls, not transitions, and there is no V_old for a clipped value loss.
+  At Playground's 16 epochs of 32 minibatches on walker_walk, once per rollout fell behind
+  Brax PPO and this did not (benchmarks/results/2026-12-20-cpu-s27/)."""
   max_grad_norm: float | None = None
   """Clip the global gradient norm to this; None: no clipping (Brax default; Playground
   sets none for DM Control)."""
