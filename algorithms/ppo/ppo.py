@@ -364,13 +364,6 @@ class PPO(sharding.Sharded):
         trace_t=cfg.discount * not_done, v_tm1=v_tm1, v_t=v_t, lambda_=cfg.gae_lambda)
     return advantages, advantages + v_tm1
 
-  def _value_metrics(self, v_tm1, advantages, returns, mean=jnp.mean, var=jnp.var):
-    return {
-        "value_mean": mean(jnp.mean(v_tm1)),
-        "advantage_std": jnp.sqrt(var(advantages)),
-        "explained_variance": 1.0 - var(returns - v_tm1) / (var(returns) + 1e-8),
-    }
-
   def _make_batch(self, value_params, obs_stats, rollout: Rollout):
     """Advantages and lambda-returns of the rollout, flattened to transitions."""
     obs_tm1 = normalization.normalize(obs_stats, rollout.obs)
@@ -378,13 +371,10 @@ class PPO(sharding.Sharded):
     v_tm1, v_t = self._values(value_params, obs_tm1, obs_t, rollout.truncation)
     advantages, returns = self._advantages(rollout.reward, rollout.termination,
                                            rollout.truncation, v_tm1, v_t)
-    flat = lambda x: jnp.reshape(x, (-1,) + x.shape[2:])
-    batch = Batch(obs=flat(obs_tm1), raw_action=flat(rollout.raw_action),
-                  log_prob=flat(rollout.log_prob), advantage=flat(advantages),
-                  returns=flat(returns), value=flat(v_tm1))
+    batch = _transitions(obs_tm1, rollout.raw_action, rollout.log_prob, advantages, returns,
+                         v_tm1)
     # Over all devices' rollouts.
-    metrics = self._value_metrics(v_tm1, advantages, returns, self.shards.mean, self.shards.var)
-    return batch, metrics
+    return batch, _value_metrics(v_tm1, advantages, returns, self.shards.mean, self.shards.var)
 
   def _make_unrolls(self, obs_stats, rollout: Rollout) -> Unrolls:
     """The rollout [U L, K, ...] as its U K unrolls [L, U K, ...]; unroll u of env k is
@@ -438,12 +428,9 @@ class PPO(sharding.Sharded):
     V(x_tm1) with its gradient, for the value loss (``gae_per_minibatch``)."""
     v_tm1, v_t = self._values(value_params, mb.obs, mb.next_obs, mb.truncation)
     advantages, returns = self._advantages(mb.reward, mb.termination, mb.truncation, v_tm1, v_t)
-    metrics = self._value_metrics(jax.lax.stop_gradient(v_tm1), advantages, returns)
-    flat = lambda x: jnp.reshape(x, (-1,) + x.shape[2:])
-    batch = Batch(obs=flat(mb.obs), raw_action=flat(mb.raw_action), log_prob=flat(mb.log_prob),
-                  advantage=flat(advantages), returns=flat(returns),
-                  value=jax.lax.stop_gradient(flat(v_tm1)))
-    return batch, flat(v_tm1), metrics
+    v_old = jax.lax.stop_gradient(v_tm1)
+    batch = _transitions(mb.obs, mb.raw_action, mb.log_prob, advantages, returns, v_old)
+    return batch, jnp.reshape(v_tm1, (-1,)), _value_metrics(v_old, advantages, returns)
 
   def _loss(self, params: PPOParams, mb: Batch | Unrolls, key: jax.Array):
     cfg = self.config
@@ -478,6 +465,22 @@ class PPO(sharding.Sharded):
       return losses.normalize_advantages(advantages)
     mean, var = self.shards.mean(jnp.mean(advantages)), self.shards.var(advantages)
     return (advantages - mean) / (jnp.sqrt(var) + 1e-8)
+
+
+def _transitions(obs, raw_action, log_prob, advantages, returns, value) -> Batch:
+  """Time-major [T, B, ...] steps as a flat [T B, ...] ``Batch``."""
+  flat = lambda x: jnp.reshape(x, (-1,) + x.shape[2:])
+  return Batch(obs=flat(obs), raw_action=flat(raw_action), log_prob=flat(log_prob),
+               advantage=flat(advantages), returns=flat(returns), value=flat(value))
+
+
+def _value_metrics(v_tm1, advantages, returns, mean=jnp.mean, var=jnp.var):
+  """The value net's fit to the lambda-returns; ``mean`` / ``var`` may reduce over devices."""
+  return {
+      "value_mean": mean(jnp.mean(v_tm1)),
+      "advantage_std": jnp.sqrt(var(advantages)),
+      "explained_variance": 1.0 - var(returns - v_tm1) / (var(returns) + 1e-8),
+  }
 
 
 def rollout_values(value_fn, obs_tm1: jax.Array, obs_t: jax.Array, truncation: jax.Array,
