@@ -33,11 +33,12 @@ nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.tx
 date -u +%FT%TZ > "$out/date.txt"
 
 # Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
-# per-seed speed).
+# per-seed speed). EVAL_EVERY=N for fewer evaluations: PPO evaluates after every iteration
+# that passes a multiple of N, and on walker_walk each evaluation costs 6.5 s (session 28).
 train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
   local name=${5:-$1}
   timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend mjx \
-    --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every 200000 \
+    --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every "${EVAL_EVERY:-200000}" \
     --out $runs --benchmark suite --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain --name "$name" \
     "${@:6}" > "$out/${name}_$2.log" 2>&1
   pack
@@ -50,10 +51,10 @@ anchor() {  # anchor ALGO TASK MINUTES LIMIT_S (SEED=S for another seed than 0)
     > "$out/brax_$1_$2_seed${SEED:-0}.log" 2>&1
   pack
 }
-sim() {  # sim BACKEND LIMIT_S TASKS...
+sim() {  # sim BACKEND LIMIT_S TASKS... (SIZES="..." for other batch sizes)
   local backend=$1 limit=$2; shift 2
   timeout "$limit" python -m benchmarks.bench_sim --tasks "$@" --backends "$backend" \
-    --batch-sizes 1024 4096 8192 --steps 100 --out "$out/sim_$backend.json" \
+    --batch-sizes ${SIZES:-1024 4096 8192} --steps 100 --out "$out/sim_$backend.json" \
     2> "$out/sim_$backend.log"
   pack
 }
@@ -205,8 +206,7 @@ case $part in
   s13) train d4pg humanoid_run 1.5 300 d4pg_b4096_lr3e-4 "${B4096[@]}"
        train ppo humanoid_run 1.5 250 ;;
   s14) train ppo cheetah_run 1.5 180
-       train ppo finger_turn_hard 1.5 180
-       train ppo acrobot_swingup 1.5 180 ;;
+       train ppo finger_turn_hard 1.5 180 ;;  # acrobot_swingup's PPO is in s29d
   # Session 25: a renewed budget, 1 620 s after one failed start, in three calls on one warm
   # machine, for what issues 2, 3 and 4 still need. The tree (9 MB) with the wheels and warp's
   # first part is over a call's 64 MiB, so warp's parts travel as ad / aa+ab / ac, and warp
@@ -243,7 +243,26 @@ case $part in
         candidates 280 ;;
   s28d) train ppo cartpole_swingup 0.75 130
         anchor sac walker_walk 1.5 260 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s7s, s9s)"; exit 2 ;;
+  # Session 28 ran s28a-s28c on one H200 (results/2026-12-20-h200-s28/). Left: humanoid_run
+  # at 8 192 envs on mjx (set-up and compile take ~100 s a size); our PPO and Brax PPO with one
+  # seed each in one call (the speed ratios so far cross machines); walker_walk to 19.7 M steps,
+  # where Brax's seed 0 had 801 (ours was cut at 12.8 M, half its time in evaluation; Brax's
+  # seeds 1 and 2 in their second epoch). Brax stops at its first evaluation past 1.2 minutes
+  # of training: on walker_walk that is 19.7 M steps, two epochs of 43-80 s (s27 / s28). Ours
+  # stops after the iteration that passes 2.1 minutes: at s28's 153 k env steps/s per seed,
+  # the 20th, 19.7 M steps, evaluated there with EVAL_EVERY (5 iterations).
+  s29a) SIZES=8192 sim mjx 170 humanoid_run
+        SEEDS=1 train ppo cartpole_swingup 0.5 110 ppo_1seed
+        anchor ppo cartpole_swingup 0.5 120
+        SEEDS=1 train ppo walker_walk 0.5 150 ppo_1seed ;;
+  s29b) EVAL_EVERY=4915200 train ppo walker_walk 2.1 285
+        SEED=1 anchor ppo walker_walk 1.2 305 ;;
+  s29c) SEED=2 anchor ppo walker_walk 1.2 305
+        train ppo cartpole_swingup 0.75 130 ;;
+  # s29d: what s28d had left (Brax SAC on walker_walk), with s14's third run.
+  s29d) anchor sac walker_walk 1.5 260
+        train ppo acrobot_swingup 1.5 180 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
