@@ -369,11 +369,28 @@ def _check_dir(d: pathlib.Path, config: dict, resume: bool) -> None:
       raise FileExistsError(f"{d} already holds a run; pass --resume to continue it or "
                             "choose another --out")
     # Compare as JSON: the saved file has lists where the config has tuples (layer sizes).
-    new = json.loads(json.dumps(config, default=logs._jsonable))
-    diff = [k for k in _IDENTITY if old.get(k) != new.get(k)]
+    diff = _identity_diff(old, json.loads(json.dumps(config, default=logs._jsonable)))
     if diff:
-      raise ValueError(f"{d} belongs to another config (differs in {', '.join(diff)}); "
-                       "resume it with its own settings or choose another --out")
+      raise ValueError(f"{d} belongs to another config ({'; '.join(diff)}); resume it with "
+                       "its own settings or choose another --out")
+
+
+def _identity_diff(old: dict, new: dict) -> list[str]:
+  """What differs between a saved and a new config in ``_IDENTITY``, field by field within
+  ``algo_config``. A field the saved config lacks was added to the algorithm after the run was
+  written: its default now need not be what the run ran with, so it is named, not assumed."""
+  diff = [f"{k}: {old.get(k)!r} saved, {new.get(k)!r} now" for k in _IDENTITY
+          if k != "algo_config" and old.get(k) != new.get(k)]
+  saved, now = old.get("algo_config") or {}, new.get("algo_config") or {}
+  for k in sorted(saved.keys() | now.keys()):
+    if k not in saved:
+      diff.append(f"algo_config.{k} is not in the saved config, a field added since: add "
+                  "the value the run used to its config.json")
+    elif k not in now:
+      diff.append(f"algo_config.{k} is no longer a field")
+    elif saved[k] != now[k]:
+      diff.append(f"algo_config.{k}: {saved[k]!r} saved, {now[k]!r} now")
+  return diff
 
 
 def _write_dir(d: pathlib.Path, config: dict) -> None:

@@ -321,6 +321,28 @@ def test_cli_resume_rejects_other_flags(random_run, tmp_path, capsys):
   assert _snapshot(d) == before
 
 
+def test_cli_resume_names_the_algo_config_fields_that_differ(random_run, tmp_path, capsys):
+  """A run written before a field was added to its algorithm does not resume under the new
+  field's default (that default need not be what it ran with): one line names the field, and
+  nothing of the run changes. A changed value is named with both values."""
+  d = tmp_path / RANDOM_RUN
+  shutil.copytree(random_run[0] / RANDOM_RUN, d)
+  config = logs.read_json(d / logs.CONFIG)
+  del config["algo_config"]["unroll_length"]
+  logs.write_json_atomic(d / logs.CONFIG, config)
+  before = _snapshot(d)
+  assert cli.main(["train", "--resume", str(d), "--env-steps", "40000"]) == 2
+  line = _one_error_line(capsys.readouterr().err)
+  assert "algo_config.unroll_length is not in the saved config" in line, line
+  assert "num_envs" not in line  # only what differs
+  assert _snapshot(d) == before
+  saved = train_lib._identity_diff(
+      {"algo": "ppo", "algo_config": {"lr": 1e-3, "gone": 1}},
+      {"algo": "ppo", "algo_config": {"lr": 3e-4}})
+  assert saved == ["algo_config.gone is no longer a field",
+                   "algo_config.lr: 0.001 saved, 0.0003 now"]
+
+
 # ---------------------------------------------------------------- resume equivalence
 
 
