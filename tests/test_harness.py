@@ -336,10 +336,10 @@ def test_cli_resume_names_the_algo_config_fields_that_differ(random_run, tmp_pat
   assert "algo_config.unroll_length is not in the saved config" in line, line
   assert "num_envs" not in line  # only what differs
   assert _snapshot(d) == before
-  saved = train_lib._identity_diff(
+  diff = train_lib._identity_diff(
       {"algo": "ppo", "algo_config": {"lr": 1e-3, "gone": 1}},
       {"algo": "ppo", "algo_config": {"lr": 3e-4}})
-  assert saved == ["algo_config.gone is no longer a field",
+  assert diff == ["algo_config.gone is no longer a field",
                    "algo_config.lr: 0.001 saved, 0.0003 now"]
 
 
