@@ -17,8 +17,8 @@ Three things Brax does differently are mended here, and nowhere else:
   differ by more than the spread over seeds: on walker_walk Brax's policy scored 29-35
   stochastic and 16-26 deterministic, 5 init seeds (``benchmarks/results/2026-12-18-cpu-s18``).
 * brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed.
-  ``_shim_device_put_replicated`` puts it back, built from ``jax.sharding``, for the duration
-  of the run only.
+  ``_shim_device_put_replicated`` puts it back, built from ``jax.sharding`` over Brax's pmap
+  axis name, for the duration of the run only.
 * Brax's ``training/walltime`` includes compilation of the first epoch (and, for SAC, of the
   replay prefill). Our ``wall_clock_s`` must not: the compile time is estimated as the first
   interval's time minus its env steps at the steady rate of the later intervals, and
@@ -117,6 +117,10 @@ def parse_overrides(pairs: tuple[str, ...]) -> dict[str, Any]:
   return out
 
 
+BRAX_PMAP_AXIS = "i"
+"""The axis name brax 0.14.2's PPO and SAC pmap over (their ``_PMAP_AXIS_NAME``)."""
+
+
 @contextlib.contextmanager
 def _shim_device_put_replicated():
   """``jax.device_put_replicated(x, devices)``: x stacked once per device, sharded over them."""
@@ -125,8 +129,12 @@ def _shim_device_put_replicated():
     return
 
   def device_put_replicated(x, devices):
-    mesh = jax.sharding.Mesh(np.array(devices), ("devices",))
-    sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("devices"))
+    # Over the axis name of Brax's own pmap, so that the first epoch's inputs carry the
+    # sharding its outputs will: otherwise Brax's evaluator, whose donated state comes back
+    # with the mesh of the parameters, compiled again at every evaluation (2 compiles in 4
+    # evaluations instead of 4, results/2026-12-20-cpu-s28).
+    mesh = jax.sharding.Mesh(np.array(devices), (BRAX_PMAP_AXIS,))
+    sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(BRAX_PMAP_AXIS))
     stack = lambda a: jnp.broadcast_to(a, (len(devices),) + jnp.shape(a))
     return jax.tree.map(lambda a: jax.device_put(stack(a), sharding), x)
 

@@ -84,6 +84,19 @@ def test_shim_device_put_replicated():
   assert hasattr(jax, "device_put_replicated") == had
 
 
+def test_shim_shards_over_braxs_pmap_axis():
+  """The shim's mesh axis is the one Brax's trainers pmap over, so that Brax's evaluator does
+  not compile again at every evaluation (results/2026-12-20-cpu-s28)."""
+  from brax.training.agents.ppo import train as ppo_train
+  from brax.training.agents.sac import train as sac_train
+  assert anchor_brax.BRAX_PMAP_AXIS == ppo_train._PMAP_AXIS_NAME == sac_train._PMAP_AXIS_NAME
+  if hasattr(jax, "device_put_replicated"):
+    pytest.skip("this jax has its own device_put_replicated: no shim")
+  with anchor_brax._shim_device_put_replicated():
+    out = jax.device_put_replicated(jnp.arange(3.0), jax.local_devices())
+  assert out.sharding.mesh.axis_names == (anchor_brax.BRAX_PMAP_AXIS,)
+
+
 def test_overrides_and_bad_settings():
   assert anchor_brax.parse_overrides(("num_envs=1024", "learning_rate=3e-4", "x=abc")) == {
       "num_envs": 1024, "learning_rate": 3e-4, "x": "abc"}
