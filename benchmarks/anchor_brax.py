@@ -176,6 +176,8 @@ class _Recorder:
   last: tuple[int, float] = (0, 0.0)  # (env steps, Brax walltime) of the previous call
   intervals: list[tuple[int, float]] = dataclasses.field(default_factory=list)
   eval_s: float = 0.0
+  compile_unknown: bool = False
+  """Set when the run ended before a second interval showed the steady rate."""
   label: str = ""
   """Prints a progress line per call to stderr under this name ("": silent)."""
   updates_per_env_step: float | None = None
@@ -224,15 +226,17 @@ class _Recorder:
           "wall_clock_s": max(0.0, line["brax_walltime_s"] - compile_s),
           # Brax's progress reports let only the first epoch's compile be measured, so the
           # anchor's compile_s is that alone: its reset's and evaluator's are not in it.
-          "compile_s": compile_s, "compile_step_s": compile_s,
+          "compile_s": None if self.compile_unknown else compile_s,
+          "compile_step_s": None if self.compile_unknown else compile_s,
           **{k: v for k, v in line.items() if k != "actor_steps"},
           "updates_per_s": None if rate is None or per_step is None else rate * per_step})
     self.pending.clear()
 
   def finish(self) -> None:
-    """Writes what is still held back; a run of one interval has no compile estimate."""
+    """Writes what is still held back. A run cut off after one interval has no compile
+    estimate: its lines say so (``compile_s`` null), and their wall-clock includes it."""
     if self.pending and self.compile_s is None:
-      self.compile_s = 0.0
+      self.compile_unknown, self.compile_s = True, 0.0
     self.flush()
 
 

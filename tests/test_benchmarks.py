@@ -63,6 +63,20 @@ def test_recorder_takes_compilation_out(tmp_path):
   assert rows[2]["brax_sps"] == 100.0
 
 
+def test_recorder_cut_off_after_one_interval_says_its_compile_is_unknown(tmp_path):
+  """Killed in its second epoch, a run has no steady rate to estimate compilation from: its
+  lines carry Brax's walltime as it is and a null compile time, not a made-up zero."""
+  path = tmp_path / logs.METRICS
+  rec = anchor_brax._Recorder(path, minutes=0.0)
+  rec(0, {"eval/episode_reward": 10.0})
+  rec(100, {"training/walltime": 12.0, "eval/episode_reward": 20.0})
+  rec.finish()
+  rows = logs.read_metrics(path)
+  assert [r["actor_steps"] for r in rows] == [0, 100]
+  assert rows[1]["compile_s"] is None and rows[1]["compile_step_s"] is None
+  assert rows[1]["wall_clock_s"] == 12.0 and rows[1]["env_steps_per_s"] == pytest.approx(100 / 12)
+
+
 def test_recorder_stops_at_the_budget(tmp_path):
   rec = anchor_brax._Recorder(tmp_path / logs.METRICS, minutes=0.5)
   rec(100, {"training/walltime": 20.0})
