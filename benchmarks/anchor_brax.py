@@ -18,7 +18,9 @@ Three things Brax does differently are mended here, and nowhere else:
   stochastic and 16-26 deterministic, 5 init seeds (``benchmarks/results/2026-12-18-cpu-s18``).
 * brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed.
   ``_shim_device_put_replicated`` puts it back, built from ``jax.sharding`` over Brax's pmap
-  axis name, for the duration of the run only.
+  axis name, for the duration of the run only. It also starts Brax's evaluator's first
+  donated state on the parameters' mesh, so that the evaluator compiles once per run
+  (``benchmarks/results/2026-12-20-cpu-s29``).
 * Brax's ``training/walltime`` includes compilation of the first epoch (and, for SAC, of the
   replay prefill). Our ``wall_clock_s`` must not: the compile time is estimated as the first
   interval's time minus its env steps at the steady rate of the later intervals, and
@@ -123,7 +125,8 @@ BRAX_PMAP_AXIS = "i"
 
 @contextlib.contextmanager
 def _shim_device_put_replicated():
-  """``jax.device_put_replicated(x, devices)``: x stacked once per device, sharded over them."""
+  """``jax.device_put_replicated(x, devices)``: x stacked once per device, sharded over them;
+  and ``acting.Evaluator.run_evaluation`` with its donated state on the parameters' mesh."""
   if hasattr(jax, "device_put_replicated"):
     yield
     return
@@ -135,14 +138,30 @@ def _shim_device_put_replicated():
     # evaluations instead of 4, results/2026-12-20-cpu-s28).
     mesh = jax.sharding.Mesh(np.array(devices), (BRAX_PMAP_AXIS,))
     sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(BRAX_PMAP_AXIS))
-    stack = lambda a: jnp.broadcast_to(a, (len(devices),) + jnp.shape(a))
+    # Not weak-typed, as Brax's pmap returns them: a weak-typed first input (the
+    # normaliser's std_eps) made the evaluator compile again at its second call.
+    stack = lambda a: jnp.broadcast_to(jnp.asarray(a, jnp.result_type(a)),
+                                       (len(devices),) + jnp.shape(a))
     return jax.tree.map(lambda a: jax.device_put(stack(a), sharding), x)
 
+  from brax.training import acting
+  run_evaluation = acting.Evaluator.run_evaluation
+
+  def run_evaluation_on_params_mesh(self, policy_params, *args, **kwargs):
+    # The evaluator's first donated state comes from a plain jit, unsharded, and every later
+    # one back from the evaluator on the parameters' mesh, so its second call compiled it
+    # again: start the state on that mesh.
+    sharding = jax.tree.leaves(policy_params)[0].sharding
+    self._eval_state_to_donate = jax.device_put(self._eval_state_to_donate, sharding)
+    return run_evaluation(self, policy_params, *args, **kwargs)
+
   jax.device_put_replicated = device_put_replicated
+  acting.Evaluator.run_evaluation = run_evaluation_on_params_mesh
   try:
     yield
   finally:
     del jax.device_put_replicated
+    acting.Evaluator.run_evaluation = run_evaluation
 
 
 def _trainer(algo: str, config):

@@ -111,6 +111,32 @@ def test_shim_shards_over_braxs_pmap_axis():
   assert out.sharding.mesh.axis_names == (anchor_brax.BRAX_PMAP_AXIS,)
 
 
+def test_brax_evaluator_compiles_once_under_the_shim():
+  """Parameters through the shim (weak-typed leaves made strong, as Brax's pmap returns them)
+  and the evaluator's first donated state put on their mesh: Brax's evaluator compiles at its
+  first call only, where it compiled again at its second (results/2026-12-20-cpu-s29)."""
+  if hasattr(jax, "device_put_replicated"):
+    pytest.skip("this jax has its own device_put_replicated: no shim")
+  from brax.training import acting
+  from mujoco_playground import dm_control_suite, wrapper
+  env = wrapper.wrap_for_brax_training(
+      dm_control_suite.load("CartpoleBalance", config_overrides={"impl": "jax"}),
+      episode_length=3, action_repeat=1)
+  policy_fn = lambda params: lambda obs, key: (jnp.zeros(obs.shape[:-1] + (1,)) * params["eps"], {})
+  run_evaluation = acting.Evaluator.run_evaluation
+  with anchor_brax._shim_device_put_replicated():
+    evaluator = acting.Evaluator(env, policy_fn, num_eval_envs=2, episode_length=3,
+                                 action_repeat=1, key=jax.random.PRNGKey(0))
+    first = jax.tree.map(lambda x: x[0], jax.device_put_replicated(
+        {"eps": jnp.asarray(1e-2)}, jax.local_devices()))  # std_eps-like: weak-typed
+    assert not first["eps"].weak_type
+    later = jax.jit(lambda p: jax.tree.map(lambda x: 2.0 * x, p))(first)  # an epoch's output
+    for params in (first, later, later):
+      evaluator.run_evaluation(params, {})
+  assert evaluator._generate_eval_unroll._cache_size() == 1
+  assert acting.Evaluator.run_evaluation is run_evaluation  # restored
+
+
 def test_overrides_and_bad_settings():
   assert anchor_brax.parse_overrides(("num_envs=1024", "learning_rate=3e-4", "x=abc")) == {
       "num_envs": 1024, "learning_rate": 3e-4, "x": "abc"}
