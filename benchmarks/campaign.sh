@@ -259,10 +259,12 @@ case $part in
         SEED=1 anchor ppo walker_walk 1.2 305 ;;
   s29c) SEED=2 anchor ppo walker_walk 1.2 305
         train ppo cartpole_swingup 0.75 130 ;;
+  # s29h: s29a's first command alone, for a call of under 400 s (session 29 had 389 s left).
+  s29h) SIZES=8192 sim mjx 170 humanoid_run ;;
   # s29d: what s28d had left (Brax SAC on walker_walk), with s14's third run.
   s29d) anchor sac walker_walk 1.5 260
         train ppo acrobot_swingup 1.5 180 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
