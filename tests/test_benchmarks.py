@@ -122,7 +122,8 @@ def test_brax_evaluator_compiles_once_under_the_shim():
   env = wrapper.wrap_for_brax_training(
       dm_control_suite.load("CartpoleBalance", config_overrides={"impl": "jax"}),
       episode_length=3, action_repeat=1)
-  policy_fn = lambda params: lambda obs, key: (jnp.zeros(obs.shape[:-1] + (1,)) * params["eps"], {})
+  policy_fn = lambda params: lambda obs, key: (
+      jnp.zeros(obs.shape[:-1] + (1,)) * params["eps"], {})
   run_evaluation = acting.Evaluator.run_evaluation
   with anchor_brax._shim_device_put_replicated():
     evaluator = acting.Evaluator(env, policy_fn, num_eval_envs=2, episode_length=3,
