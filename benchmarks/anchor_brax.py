@@ -17,7 +17,7 @@ Three things Brax does differently are mended here, and nowhere else:
   differ by more than the spread over seeds: on walker_walk Brax's policy scored 29-35
   stochastic and 16-26 deterministic, 5 init seeds (``benchmarks/results/2026-12-18-cpu-s18``).
 * brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed.
-  ``_shim_device_put_replicated`` puts it back, built from ``jax.sharding`` over Brax's pmap
+  ``_brax_shims`` puts it back, built from ``jax.sharding`` over Brax's pmap
   axis name, for the duration of the run only. It also starts Brax's evaluator's first
   donated state on the parameters' mesh, so that the evaluator compiles once per run
   (``benchmarks/results/2026-12-20-cpu-s29``).
@@ -124,18 +124,19 @@ BRAX_PMAP_AXIS = "i"
 
 
 @contextlib.contextmanager
-def _shim_device_put_replicated():
-  """``jax.device_put_replicated(x, devices)``: x stacked once per device, sharded over them;
-  and ``acting.Evaluator.run_evaluation`` with its donated state on the parameters' mesh."""
+def _brax_shims():
+  """What brax 0.14.2 needs on a jax without ``device_put_replicated``, for the run only:
+  ``jax.device_put_replicated(x, devices)`` (x stacked once per device, sharded over them) and
+  ``acting.Evaluator.run_evaluation`` with its donated state on the parameters' mesh."""
   if hasattr(jax, "device_put_replicated"):
     yield
     return
 
   def device_put_replicated(x, devices):
     # Over the axis name of Brax's own pmap, so that the first epoch's inputs carry the
-    # sharding its outputs will: otherwise Brax's evaluator, whose donated state comes back
-    # with the mesh of the parameters, compiled again at every evaluation (2 compiles in 4
-    # evaluations instead of 4, results/2026-12-20-cpu-s28).
+    # sharding its outputs will: on another name Brax's evaluator, whose donated state comes
+    # back with the mesh of the parameters, compiled again at every evaluation
+    # (results/2026-12-20-cpu-s28).
     mesh = jax.sharding.Mesh(np.array(devices), (BRAX_PMAP_AXIS,))
     sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(BRAX_PMAP_AXIS))
     # Not weak-typed, as Brax's pmap returns them: a weak-typed first input (the
@@ -334,7 +335,7 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
         "compiles and runs its first epoch", file=sys.stderr, flush=True)
   previous = signal.signal(signal.SIGTERM, _raise_interrupt)  # a time limit's kill: keep logs
   try:
-    with _shim_device_put_replicated():
+    with _brax_shims():
       train(environment=env, eval_env=eval_env, wrap_env_fn=wrapper.wrap_for_brax_training,
             seed=cfg.seed, progress_fn=recorder)
   except _BudgetReached:

@@ -12,10 +12,10 @@ Every ``metrics.jsonl`` line has ``schema_version``, ``actor_steps``, ``learner_
 ``wall_clock_s`` (training time only: compilation and evaluation excluded), ``compile_s``
 (init, training iteration and evaluation), ``compile_step_s`` (the training iteration's part;
 absent from logs before it; both null for a Brax anchor cut off before its compile could be
-estimated, whose ``wall_clock_s`` then includes it), ``eval_s`` (cumulative), ``env_steps_per_s`` and
-``updates_per_s`` (per seed, over the last logging interval). Evaluation lines add
-``eval_return_mean``, ``eval_return_std`` and ``eval_return_count``; training losses and
-statistics appear as ``train/<name>``.
+estimated, whose ``wall_clock_s`` then includes it), ``eval_s`` (cumulative),
+``env_steps_per_s`` and ``updates_per_s`` (per seed, over the last logging interval).
+Evaluation lines add ``eval_return_mean``, ``eval_return_std`` and ``eval_return_count``;
+training losses and statistics appear as ``train/<name>``.
 """
 
 from __future__ import annotations

@@ -89,7 +89,7 @@ def test_shim_device_put_replicated():
   """One copy per device, stacked on a leading axis and sharded over the devices; jax is
   left as it was afterwards."""
   had = hasattr(jax, "device_put_replicated")
-  with anchor_brax._shim_device_put_replicated():
+  with anchor_brax._brax_shims():
     tree = {"w": jnp.arange(3.0), "b": jnp.float32(2.0)}
     out = jax.device_put_replicated(tree, jax.local_devices())
   n = len(jax.local_devices())
@@ -106,7 +106,7 @@ def test_shim_shards_over_braxs_pmap_axis():
   assert anchor_brax.BRAX_PMAP_AXIS == ppo_train._PMAP_AXIS_NAME == sac_train._PMAP_AXIS_NAME
   if hasattr(jax, "device_put_replicated"):
     pytest.skip("this jax has its own device_put_replicated: no shim")
-  with anchor_brax._shim_device_put_replicated():
+  with anchor_brax._brax_shims():
     out = jax.device_put_replicated(jnp.arange(3.0), jax.local_devices())
   assert out.sharding.mesh.axis_names == (anchor_brax.BRAX_PMAP_AXIS,)
 
@@ -125,7 +125,7 @@ def test_brax_evaluator_compiles_once_under_the_shim():
   policy_fn = lambda params: lambda obs, key: (
       jnp.zeros(obs.shape[:-1] + (1,)) * params["eps"], {})
   run_evaluation = acting.Evaluator.run_evaluation
-  with anchor_brax._shim_device_put_replicated():
+  with anchor_brax._brax_shims():
     evaluator = acting.Evaluator(env, policy_fn, num_eval_envs=2, episode_length=3,
                                  action_repeat=1, key=jax.random.PRNGKey(0))
     first = jax.tree.map(lambda x: x[0], jax.device_put_replicated(
