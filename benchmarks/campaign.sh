@@ -2,16 +2,20 @@
 # One slot of the GPU campaign (issue 7), sized for a 10-minute device call:
 #   bash benchmarks/campaign.sh PART OUT
 # Each command has its own time limit, so a slow one costs only its own results. Logs and
-# results are written to /tmp/campaign; after every command, and every 15 s in between, they
-# are packed, with the runs' logs (config, meta, metrics; no checkpoints), into
+# results are written to /tmp/campaign/CALL; after every command, and every 15 s in between,
+# they are packed, with the runs' logs (config, meta, metrics; no checkpoints), into
 # OUT/results.tgz: one file comes back whatever the call's limit cuts off, up to the last 15 s.
 set -u
 part=$1
 OUT_DIR=$2
 tmp=${CAMPAIGN_TMP:-/tmp}  # where logs and runs are written before they are packed
-out=$tmp/campaign
+# Folders of this call alone: a warm machine keeps /tmp between calls, and a part run again
+# found its runs there and stopped at once ("already holds a run", session 32's second call),
+# while every pack also carried back all earlier calls' files.
+call=$part-$(date -u +%Y%m%dT%H%M%S)-$$
+out=$tmp/campaign/$call
 mkdir -p "$out/runs" "$OUT_DIR"
-runs=$tmp/runs
+runs=$tmp/runs/$call
 pack() {  # written aside and renamed: a pack cut off mid-write never replaces a whole one
   (cd $runs 2>/dev/null && find . -name '*.json' -o -name '*.jsonl' | tar cf - -T - | tar xf - -C "$out/runs")
   tar czf "$OUT_DIR/.results.$BASHPID.tgz" -C "$out" . && mv -f "$OUT_DIR/.results.$BASHPID.tgz" "$OUT_DIR/results.tgz"
@@ -84,10 +88,12 @@ loop_traces() {  # the loop split with the graph_while candidate beside it
 }
 # The env's two ways of restarting done envs on this card: a cond at every step (the
 # default; a wait for the device each time) against starts drawn ahead and a where (refilled
-# once per scan, and at every step as D4PG's unroll_length 1 does).
+# once per scan, and at every step as D4PG's unroll_length 1 does). 1 000 steps: session 32's
+# 100 took 30 ms on cartpole_swingup, too short to tell them apart; walker_walk first, as its
+# set-up and compiles did not fit the limit after cartpole_swingup's.
 sim_restarts() {  # sim_restarts LIMIT_S
-  timeout "$1" python -m benchmarks.bench_sim --tasks cartpole_swingup walker_walk --backends mjx \
-    --batch-sizes 2048 --steps 100 --restarts cond ahead --refill-every 0 1 \
+  timeout "$1" python -m benchmarks.bench_sim --tasks walker_walk cartpole_swingup --backends mjx \
+    --batch-sizes 2048 --steps 1000 --restarts cond ahead --refill-every 0 1 \
     --out "$out/sim_restarts.json" 2> "$out/sim_restarts.log"
   pack
 }
@@ -298,7 +304,17 @@ case $part in
         SEEDS=1 train ppo cartpole_swingup 0.5 110 ppo_1seed
         SEEDS=1 train ppo cartpole_swingup 0.5 110 ppo_1seed_ahead --restart ahead
         anchor ppo cartpole_swingup 0.5 120 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s7s, s9s)"; exit 2 ;;
+  # Session 32: our PPO with one seed on walker_walk (per-seed env steps/s, beside s29b's
+  # Brax seed 1 on the same card type), for a call of ~200 s.
+  s32a) EVAL_EVERY=4915200 SEEDS=1 train ppo walker_walk 0.5 150 ppo_1seed ;;
+  # s32b: the walker_walk speed pair in one call (s32's crossed two machines), with Brax's
+  # seed 2 for the return at 19.7 M. s32c: ours to 19.7 M (3 seeds compiled in 121 s, and the
+  # 20 iterations take ~142 s of training), then the two restarts' ceilings at 1 000 steps.
+  s32b) EVAL_EVERY=4915200 SEEDS=1 train ppo walker_walk 0.5 150 ppo_1seed
+        SEED=2 anchor ppo walker_walk 1.2 305 ;;
+  s32c) EVAL_EVERY=4915200 train ppo walker_walk 2.1 370
+        sim_restarts 200 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
