@@ -354,13 +354,13 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
 def sweep_configs(spec_path: str, out: str | None = None) -> list[AnchorConfig]:
   """Anchors for a sweep spec: its tasks and backends, PPO and SAC, one seed, its budget and
   benchmark name (a sweep's Brax tasks have no Playground config and are left out)."""
-  from harness.sweep import load_spec
+  from harness.sweep import load_spec, task_backends
   sweep = load_spec(pathlib.Path(spec_path))["sweep"]
   minutes = sweep.get("run", {}).get("minutes", 0.0)
   out = out or sweep.get("out", f"runs/{sweep['name']}")
   return [AnchorConfig(algo=a, task=t, backend=b, minutes=minutes, out=out,
                        benchmark=sweep["name"])
-          for t in sweep["tasks"] for b in sweep["backends"] if b != "brax" for a in _ALGOS]
+          for t in sweep["tasks"] for b in task_backends(sweep, t) if b != "brax" for a in _ALGOS]
 
 
 def _run_dir(cfg: AnchorConfig) -> pathlib.Path:

@@ -5,8 +5,9 @@ The grid is tasks x backends x variants; the seeds of a cell run inside one expe
 cells that hold a checkpoint and starts the rest. The whole spec is validated before
 anything runs.
 
-A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.run]`` (any other
-``RunConfig`` field), ``[sweep.config]`` (algorithm fields shared by every variant) and one
+A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.task_backends]``
+(a task's own backends, in place of ``backends``: the faster one per task on the card, issue
+7), ``[sweep.run]`` (any other ``RunConfig`` field), ``[sweep.config]`` (algorithm fields shared by every variant) and one
 ``[[variant]]`` per column (name, algo, env_steps, and its own ``[variant.config]``, which
 wins over ``[sweep.config]``); each algorithm field not set there is the task's default.
 """
@@ -22,8 +23,8 @@ from typing import Any, Sequence
 from harness import checkpoint, logs
 from harness.config import RunConfig, lists_to_tuples
 
-_SWEEP_KEYS = {"name", "out", "tasks", "backends", "seeds", "env_steps", "eval_every", "run",
-               "config"}
+_SWEEP_KEYS = {"name", "out", "tasks", "backends", "task_backends", "seeds", "env_steps",
+               "eval_every", "run", "config"}
 _REQUIRED_SWEEP_KEYS = ("name", "tasks", "backends")
 _VARIANT_KEYS = {"name", "algo", "config", "env_steps"}
 _GRID_FIELDS = {"algo", "task", "backend", "seeds", "out", "name", "benchmark", "env_steps",
@@ -67,6 +68,25 @@ def _check_keys(where: str, table: Any, allowed: set[str]) -> None:
     raise SpecError(f"{where}: unknown key '{unknown[0]}' (allowed: {', '.join(sorted(allowed))})")
 
 
+def task_backends(sweep: dict[str, Any], task: str) -> list[str]:
+  """The backends ``task`` runs on in a sweep: its ``[sweep.task_backends]`` entry, or else
+  the sweep's ``backends``.
+
+  Example: ``backends = ["mjx"]`` with ``task_backends = {humanoid_run = ["warp"]}`` runs
+  humanoid_run on warp alone and every other task on mjx.
+  """
+  return list(sweep.get("task_backends", {}).get(task, sweep["backends"]))
+
+
+def _check_task_backends(where: str, sweep: dict[str, Any]) -> None:
+  table = sweep.get("task_backends", {})
+  _check_keys(f"{where}: [sweep.task_backends]", table, set(sweep["tasks"]))
+  for task, backends in table.items():
+    if not (isinstance(backends, list) and backends and all(isinstance(b, str) for b in backends)):
+      raise SpecError(f"{where}: [sweep.task_backends]: {task} must be a non-empty list of "
+                      f"backend names, got {backends!r}")
+
+
 def _algo_config(where: str, algo: str, task: str, shared: Any, own: Any) -> Any:
   """The variant's config for ``task``: the task's defaults, then ``[sweep.config]``, then
   the variant's own ``[variant.config]``."""
@@ -101,9 +121,10 @@ def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> lis
   variants = spec.get("variant", [])
   if not isinstance(variants, list) or not variants:
     raise SpecError(f"{source}: needs at least one [[variant]]")
+  _check_task_backends(source, sweep)
   out = out or _default_out(sweep)
 
-  combos = [(t, b, v) for t in sweep["tasks"] for b in sweep["backends"] for v in variants]
+  combos = [(t, b, v) for t in sweep["tasks"] for b in task_backends(sweep, t) for v in variants]
   cells, seen = [], set()
   for i, (task, backend, variant) in enumerate(combos, start=1):
     exp = _experiment(source, sweep, variant, task, backend, out)
@@ -149,7 +170,8 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
 
   It is the variant's grid cell (the spec's ``[sweep.run]``, seeds, budget, out and benchmark,
   then the variant's own algorithm, budget and config over the task's defaults) on ``task``
-  and ``backend``, which default to the spec's first and need not be in its grid. ``:NAME``
+  and ``backend``, which default to the spec's first task and that task's first backend, and
+  need not be in its grid. ``:NAME``
   may be left out when the spec has one variant.
   """
   source, sep, name = ref.rpartition(":")
@@ -166,9 +188,9 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
     name = names[0]
   from tasks.registry import choose
   choose(f"variant of {source}", name, names)
-  return _experiment(source, sweep, variants[names.index(name)],
-                     task or sweep["tasks"][0], backend or sweep["backends"][0],
-                     _default_out(sweep))
+  task = task or sweep["tasks"][0]
+  return _experiment(source, sweep, variants[names.index(name)], task,
+                     backend or task_backends(sweep, task)[0], _default_out(sweep))
 
 
 def _run_dirs(run: RunConfig) -> list[pathlib.Path]:

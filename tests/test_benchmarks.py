@@ -5,6 +5,7 @@ candidates, and bench-ppo-step's two sides (our PPO's loss is Brax's)."""
 from __future__ import annotations
 
 import json
+import pathlib
 
 import jax
 import jax.numpy as jnp
@@ -167,6 +168,11 @@ def test_sweep_configs_follow_the_spec():
   assert len(configs) == 6 * 2
   assert {(c.algo, c.minutes, c.benchmark, c.out) for c in configs} == {
       ("ppo", 10.0, "suite", "/tmp/x"), ("sac", 10.0, "suite", "/tmp/x")}
+  # The anchors run each task on the backend that the sweep's own runs use.
+  from harness.sweep import build_grid, load_spec
+  cells = build_grid(load_spec(pathlib.Path("sweeps/suite.toml")), "sweeps/suite.toml")
+  assert {(c.task, c.backend) for c in configs} == {(c.exp.run.task, c.exp.run.backend)
+                                                    for c in cells}
 
 
 def test_anchor_logs_are_readable_runs(tmp_path):

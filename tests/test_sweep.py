@@ -47,6 +47,12 @@ def _write(tmp_path: pathlib.Path, algo="random", unroll="4", extra_sweep="",
     ({"extra_variant": "colour = 1"}, "unknown key 'colour'"),
     ({"algo": "d5pg"}, "unknown algorithm 'd5pg'"),
     ({"unroll": "0"}, "unroll_length"),
+    ({"extra_sweep": 'task_backends = {humanoid_run = ["warp"]}'},
+     "[sweep.task_backends]: unknown key 'humanoid_run' (allowed: pendulum_swingup)"),
+    ({"extra_sweep": 'task_backends = {pendulum_swingup = "warp"}'},
+     "pendulum_swingup must be a non-empty list of backend names, got 'warp'"),
+    ({"extra_sweep": 'task_backends = {pendulum_swingup = []}'}, "must be a non-empty list"),
+    ({"extra_sweep": 'task_backends = {pendulum_swingup = ["wrap"]}'}, "Did you mean 'warp'?"),
 ])
 def test_invalid_spec_is_one_line_exit_2(tmp_path, capsys, kwargs, needle):
   if kwargs.get("unroll") == "0":  # the random config has no check; use D4PG's
@@ -75,6 +81,21 @@ def test_dry_run_lists_the_grid(tmp_path, capsys):
   lines = capsys.readouterr().out.splitlines()
   assert lines[0].startswith("[1/2] pendulum_swingup mjx rand: start")
   assert lines[1].startswith("[2/2] cartpole_swingup mjx rand: start")
+  assert not out.exists()
+
+
+def test_task_backends_replace_the_backends_for_their_task(tmp_path, capsys):
+  """A task listed in ``[sweep.task_backends]`` runs on those backends alone, in their order;
+  the others on ``backends``. ``train --variant`` takes the task's first as its default."""
+  spec, out = _write(tmp_path, extra_sweep='task_backends = {cartpole_swingup = ["warp", "mjx"]}')
+  spec.write_text(spec.read_text().replace('tasks = ["pendulum_swingup"]',
+                                           'tasks = ["pendulum_swingup", "cartpole_swingup"]'))
+  assert main(["sweep", str(spec), "--dry-run"]) == 0
+  cells = [line.split(":")[0] for line in capsys.readouterr().out.splitlines()]
+  assert cells == ["[1/3] pendulum_swingup mjx rand", "[2/3] cartpole_swingup warp rand",
+                   "[3/3] cartpole_swingup mjx rand"]
+  assert parse_train(["--variant", str(spec), "--task", "cartpole_swingup"]).run.backend == "warp"
+  assert parse_train(["--variant", str(spec)]).run.backend == "mjx"
   assert not out.exists()
 
 
