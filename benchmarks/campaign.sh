@@ -37,11 +37,11 @@ nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.tx
 date -u +%FT%TZ > "$out/date.txt"
 
 # Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
-# per-seed speed). EVAL_EVERY=N for fewer evaluations: PPO evaluates after every iteration
+# per-seed speed; BACKEND=warp for warp). EVAL_EVERY=N for fewer evaluations: PPO evaluates after every iteration
 # that passes a multiple of N, and on walker_walk each evaluation costs 6.5 s (session 28).
 train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
   local name=${5:-$1}
-  timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend mjx \
+  timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every "${EVAL_EVERY:-200000}" \
     --out $runs --benchmark suite --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain --name "$name" \
     "${@:6}" > "$out/${name}_$2.log" 2>&1
@@ -49,8 +49,8 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
 }
 # The variant d4pg_b4096_lr3e-4 of sweeps/suite.toml, as overrides (also for D3PG and ablations).
 B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
-anchor() {  # anchor ALGO TASK MINUTES LIMIT_S (SEED=S for another seed than 0)
-  timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend mjx \
+anchor() {  # anchor ALGO TASK MINUTES LIMIT_S (SEED=S for another seed than 0; BACKEND=warp)
+  timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
     > "$out/brax_$1_$2_seed${SEED:-0}.log" 2>&1
   pack
@@ -314,7 +314,13 @@ case $part in
         SEED=2 anchor ppo walker_walk 1.2 305 ;;
   s32c) EVAL_EVERY=4915200 train ppo walker_walk 2.1 370
         sim_restarts 200 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32c, s7s, s9s)"; exit 2 ;;
+  # s32d: humanoid_run on warp, the suite's backend for it (3.4x mjx's sim rate on H100s, and
+  # 2-3 s of compile against 63 s): D4PG at batch 4096 and Brax PPO, never yet trained on
+  # warp on a GPU. Warp needs all four of its parts on the machine: part.aa carried by an
+  # earlier call, part.ab to part.ad by this one or an earlier one.
+  s32d) BACKEND=warp train d4pg humanoid_run 1.5 260 d4pg_b4096_lr3e-4 "${B4096[@]}"
+        BACKEND=warp anchor ppo humanoid_run 1.5 300 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

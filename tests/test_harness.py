@@ -494,6 +494,27 @@ def test_checkpoint_errors(tmp_path):
     checkpoint.load(tmp_path, {**state, "extra": np.zeros(1)})
 
 
+def test_seed_parts_keep_leaves_without_a_seed_axis(tmp_path):
+  """vmap leaves MuJoCo Warp's shared buffers without a seed axis (found training on warp
+  with 2 seeds: the first checkpoint indexed a (0, 4) contact buffer by seed). Each seed's
+  checkpoint holds them whole, and the seeds' checkpoints stack back to the state."""
+  one_seed = {"obs": jax.ShapeDtypeStruct((4, 3), np.float32),
+              "contacts": jax.ShapeDtypeStruct((0, 4), np.int32),
+              "ncontact": jax.ShapeDtypeStruct((1,), np.int32)}
+  stacked = {"obs": np.arange(24.0, dtype=np.float32).reshape(2, 4, 3),
+             "contacts": np.zeros((0, 4), np.int32), "ncontact": np.array([5], np.int32)}
+  parts = [train_lib._seed_part(stacked, one_seed, i) for i in range(2)]
+  np.testing.assert_array_equal(parts[1]["obs"], stacked["obs"][1])
+  assert [p["contacts"].shape for p in parts] == [(0, 4), (0, 4)]
+  assert [int(p["ncontact"][0]) for p in parts] == [5, 5]
+  for i, part in enumerate(parts):
+    checkpoint.save(tmp_path / str(i), part, iteration=2, with_replay=True)
+  restored, iteration = train_lib._load_group([tmp_path / "0", tmp_path / "1"], stacked,
+                                              one_seed)
+  assert iteration == 2
+  jax.tree.map(np.testing.assert_array_equal, restored, stacked)
+
+
 def test_resume_from_corrupt_checkpoint(d4pg_runs, tmp_path):
   """Resuming a run whose checkpoint is damaged fails with a CheckpointError before training,
   leaving its metrics and status as they were."""
