@@ -37,8 +37,9 @@ nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.tx
 date -u +%FT%TZ > "$out/date.txt"
 
 # Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
-# per-seed speed; BACKEND=warp for warp). EVAL_EVERY=N for fewer evaluations: PPO evaluates after every iteration
-# that passes a multiple of N, and on walker_walk each evaluation costs 6.5 s (session 28).
+# per-seed speed; BACKEND=warp for warp). EVAL_EVERY=N for fewer evaluations: PPO evaluates
+# after every iteration that passes a multiple of N, and on walker_walk each evaluation costs
+# 6.5 s (session 28).
 train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
   local name=${5:-$1}
   timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \

@@ -6,10 +6,11 @@ cells that hold a checkpoint and starts the rest. The whole spec is validated be
 anything runs.
 
 A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.task_backends]``
-(a task's own backends, in place of ``backends``: the faster one per task on the card, issue
-7), ``[sweep.run]`` (any other ``RunConfig`` field), ``[sweep.config]`` (algorithm fields shared by every variant) and one
-``[[variant]]`` per column (name, algo, env_steps, and its own ``[variant.config]``, which
-wins over ``[sweep.config]``); each algorithm field not set there is the task's default.
+(a task's own backends in place of ``backends``: issue 7 runs each task on the faster one of
+the card), ``[sweep.run]`` (any other ``RunConfig`` field), ``[sweep.config]`` (algorithm
+fields shared by every variant) and one ``[[variant]]`` per column (name, algo, env_steps,
+and its own ``[variant.config]``, which wins over ``[sweep.config]``); each algorithm field
+not set there is the task's default.
 """
 
 from __future__ import annotations
@@ -171,8 +172,7 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
   It is the variant's grid cell (the spec's ``[sweep.run]``, seeds, budget, out and benchmark,
   then the variant's own algorithm, budget and config over the task's defaults) on ``task``
   and ``backend``, which default to the spec's first task and that task's first backend, and
-  need not be in its grid. ``:NAME``
-  may be left out when the spec has one variant.
+  need not be in its grid. ``:NAME`` may be left out when the spec has one variant.
   """
   source, sep, name = ref.rpartition(":")
   if not sep or not source.endswith(".toml"):  # no ':NAME', or a ':' inside the path

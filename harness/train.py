@@ -169,8 +169,8 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
     logs.write_json_atomic(d / logs.META, meta)
 
   sink = tensorboard.TensorBoardSink(dirs, seeds) if run.tensorboard and main else None
-  loop = _Loop(exp, algo, layout, main, dirs, seeds, one_seed, compiled, eval_compiled, compile_s,
-               compile_step_s, _fan_out(progress_fn, sink) if main else None)
+  loop = _Loop(exp, algo, layout, main, dirs, seeds, one_seed, compiled, eval_compiled,
+               compile_s, compile_step_s, _fan_out(progress_fn, sink) if main else None)
   try:
     with _stop_on_signals() as stop:
       loop.run(state, start_iteration, stop)
