@@ -29,7 +29,7 @@ import dataclasses
 import functools
 import os
 import sys
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -117,11 +117,32 @@ class Layout:
     return 1 if self.mesh is None else self.mesh.size
 
   @functools.cached_property
+  def one_seed(self) -> Any:
+    """The shapes of one seed's state."""
+    return jax.eval_shape(self.algo.init, jax.random.PRNGKey(0))
+
+  @functools.cached_property
   def specs(self) -> Any:
     """The ``PartitionSpec`` of each leaf of the seeded state: the algorithm's, after the
     seed axis."""
-    one_seed = jax.eval_shape(self.algo.init, jax.random.PRNGKey(0))
-    return jax.tree.map(lambda s: P(None, *s), self.algo.state_specs(one_seed))
+    return jax.tree.map(lambda s: P(None, *s), self.algo.state_specs(self.one_seed))
+
+  def _seeded(self, leaf: Any, one_seed_leaf: Any) -> bool:
+    """Whether ``leaf`` of a seed-stacked state has the seed axis. vmap gives it to most
+    leaves, in front of one seed's shape, but not to MuJoCo Warp's buffers that all worlds
+    share (its contacts, of one shape for every batch): those keep one seed's shape."""
+    return np.ndim(leaf) == len(one_seed_leaf.shape) + 1
+
+  def seed_part(self, stacked: Any, i: int) -> Any:
+    """Seed ``i``'s part of a seed-stacked host state; a leaf without the seed axis is every
+    seed's, whole."""
+    return jax.tree.map(lambda x, o: x[i] if self._seeded(x, o) else x, stacked, self.one_seed)
+
+  def stack_seeds(self, states: Sequence[Any], template: Any) -> Any:
+    """The seeds' host states stacked as ``template`` (a seed-stacked state) is: the inverse
+    of ``seed_part``; a leaf without the seed axis is the first seed's."""
+    return jax.tree.map(lambda t, o, *x: np.stack(x) if self._seeded(t, o) else x[0],
+                        template, self.one_seed, *states)
 
   @property
   def shardings(self) -> Any:

@@ -150,10 +150,9 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
   # and run once), the training iteration and the evaluation. The iteration's alone is
   # logged too, as Brax's progress reports let the anchors measure only that one.
   state, init_s = _timed(lambda: jax.block_until_ready(init(keys)))
-  one_seed = jax.eval_shape(algo.init, keys[0])
   start_iteration = 0
   if resume and all((d / checkpoint.FILE).is_file() for d in dirs):
-    host, start_iteration = _load_group(dirs, layout.to_host(state), one_seed)
+    host, start_iteration = _load_group(dirs, layout.to_host(state), layout)
     state = layout.place(host)
   compiled, compile_step_s = _timed(lambda: layout.dispatch(step.lower(state).compile()))
   eval_compiled, compile_eval_s = _timed(lambda: eval_fn.lower(
@@ -169,8 +168,8 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
     logs.write_json_atomic(d / logs.META, meta)
 
   sink = tensorboard.TensorBoardSink(dirs, seeds) if run.tensorboard and main else None
-  loop = _Loop(exp, algo, layout, main, dirs, seeds, one_seed, compiled, eval_compiled,
-               compile_s, compile_step_s, _fan_out(progress_fn, sink) if main else None)
+  loop = _Loop(exp, algo, layout, main, dirs, seeds, compiled, eval_compiled, compile_s,
+               compile_step_s, _fan_out(progress_fn, sink) if main else None)
   try:
     with _stop_on_signals() as stop:
       loop.run(state, start_iteration, stop)
@@ -206,8 +205,6 @@ class _Loop:
   """Whether this process evaluates, logs and writes checkpoints (process 0)."""
   dirs: list[pathlib.Path]
   seeds: list[int]
-  one_seed: Any
-  """The shapes of one seed's state (``_seed_part``)."""
   step: Any
   eval_fn: Any
   compile_s: float
@@ -336,7 +333,7 @@ class _Loop:
   def _checkpoint(self, state, iteration: int) -> None:
     host = self.layout.to_host(state)
     for i, d in enumerate(self.dirs if self.main else ()):
-      checkpoint.save(d, _seed_part(host, self.one_seed, i), iteration=iteration,
+      checkpoint.save(d, self.layout.seed_part(host, i), iteration=iteration,
                       with_replay=self.exp.run.checkpoint_replay)
 
   def _check_finite(self, stacked, state, steps) -> None:
@@ -351,35 +348,17 @@ class _Loop:
                            f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
 
 
-def _seed_part(stacked: Any, one_seed: Any, i: int) -> Any:
-  """Seed ``i``'s part of a seed-stacked host state.
-
-  vmap gives most leaves a seed axis in front of ``one_seed``'s shape, but not MuJoCo Warp's
-  buffers that all worlds share (its contacts, of one shape for every batch): those have
-  ``one_seed``'s shape, and every seed's part holds them whole.
-  """
-  return jax.tree.map(lambda x, o: x[i] if np.ndim(x) == len(o.shape) + 1 else x,
-                      stacked, one_seed)
-
-
-def _stack_seeds(states: list, template: Any) -> Any:
-  """The seeds' states stacked as ``template`` (a seed-stacked state) is: the inverse of
-  ``_seed_part``; a leaf without a seed axis is the first seed's."""
-  return jax.tree.map(lambda t, *x: np.stack(x) if np.ndim(t) == np.ndim(x[0]) + 1 else x[0],
-                      template, *states)
-
-
-def _load_group(dirs, template, one_seed):
+def _load_group(dirs, template, layout: devices.Layout):
   """The seeds' checkpoints, stacked on the host as ``template`` (a host state) is."""
   states, iterations = [], set()
   for i, d in enumerate(dirs):
-    s, it = checkpoint.load(d, jax.tree.map(np.asarray, _seed_part(template, one_seed, i)))
+    s, it = checkpoint.load(d, jax.tree.map(np.asarray, layout.seed_part(template, i)))
     states.append(s)
     iterations.add(it)
   if len(iterations) != 1:
     raise checkpoint.CheckpointError(f"seeds of {dirs[0].parent} stopped at different "
                                      f"iterations {sorted(iterations)}: resume them one by one")
-  return _stack_seeds(states, template), iterations.pop()
+  return layout.stack_seeds(states, template), iterations.pop()
 
 
 def _check_dir(d: pathlib.Path, config: dict, resume: bool) -> None:

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import tasks
-from harness import checkpoint, cli, logs
+from harness import checkpoint, cli, devices, logs
 from harness import meta as meta_lib
 from harness import train as train_lib
 from harness.config import RunConfig
@@ -498,19 +498,19 @@ def test_seed_parts_keep_leaves_without_a_seed_axis(tmp_path):
   """vmap leaves MuJoCo Warp's shared buffers without a seed axis (found training on warp
   with 2 seeds: the first checkpoint indexed a (0, 4) contact buffer by seed). Each seed's
   checkpoint holds them whole, and the seeds' checkpoints stack back to the state."""
-  one_seed = {"obs": jax.ShapeDtypeStruct((4, 3), np.float32),
-              "contacts": jax.ShapeDtypeStruct((0, 4), np.int32),
-              "ncontact": jax.ShapeDtypeStruct((1,), np.int32)}
+  init = lambda key: {"obs": jnp.zeros((4, 3)), "contacts": jnp.zeros((0, 4), jnp.int32),
+                      "ncontact": jnp.zeros((1,), jnp.int32)}  # one seed's state
+  layout = devices.Layout(types.SimpleNamespace(init=init))
   stacked = {"obs": np.arange(24.0, dtype=np.float32).reshape(2, 4, 3),
              "contacts": np.zeros((0, 4), np.int32), "ncontact": np.array([5], np.int32)}
-  parts = [train_lib._seed_part(stacked, one_seed, i) for i in range(2)]
+  parts = [layout.seed_part(stacked, i) for i in range(2)]
   np.testing.assert_array_equal(parts[1]["obs"], stacked["obs"][1])
   assert [p["contacts"].shape for p in parts] == [(0, 4), (0, 4)]
   assert [int(p["ncontact"][0]) for p in parts] == [5, 5]
   for i, part in enumerate(parts):
     checkpoint.save(tmp_path / str(i), part, iteration=2, with_replay=True)
   restored, iteration = train_lib._load_group([tmp_path / "0", tmp_path / "1"], stacked,
-                                              one_seed)
+                                              layout)
   assert iteration == 2
   jax.tree.map(np.testing.assert_array_equal, restored, stacked)
 
