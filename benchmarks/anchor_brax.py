@@ -352,15 +352,16 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
 
 
 def sweep_configs(spec_path: str, out: str | None = None) -> list[AnchorConfig]:
-  """Anchors for a sweep spec: its tasks and backends, PPO and SAC, one seed, its budget and
-  benchmark name (a sweep's Brax tasks have no Playground config and are left out)."""
-  from harness.sweep import load_spec, task_backends
-  sweep = load_spec(pathlib.Path(spec_path))["sweep"]
-  minutes = sweep.get("run", {}).get("minutes", 0.0)
-  out = out or sweep.get("out", f"runs/{sweep['name']}")
-  return [AnchorConfig(algo=a, task=t, backend=b, minutes=minutes, out=out,
-                       benchmark=sweep["name"])
-          for t in sweep["tasks"] for b in task_backends(sweep, t) if b != "brax" for a in _ALGOS]
+  """Anchors for a sweep spec: PPO and SAC, one seed, on each task and backend of its grid
+  (a sweep's Brax tasks have no Playground config and are left out), with its budget and
+  benchmark name. The spec is checked as ``d4pg-bench sweep`` checks it, so a bad spec fails
+  here before any anchor starts, and the anchors run where the sweep's own runs do."""
+  from harness.sweep import build_grid, load_spec
+  runs = [c.exp.run for c in build_grid(load_spec(pathlib.Path(spec_path)), spec_path, out)]
+  places = {(r.task, r.backend): r for r in runs if r.backend != "brax"}
+  return [AnchorConfig(algo=a, task=t, backend=b, minutes=r.minutes, out=r.out,
+                       benchmark=r.benchmark)
+          for (t, b), r in places.items() for a in _ALGOS]
 
 
 def _run_dir(cfg: AnchorConfig) -> pathlib.Path:

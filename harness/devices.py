@@ -161,14 +161,19 @@ class Layout:
     The seed axis is named ``SEED_AXIS``, so that the env's auto-reset stays a ``cond``.
     """
     step = jax.vmap(self.algo.train_iteration, axis_name=SEED_AXIS)
-    if self.mesh is not None:
-      # Metrics are reduced over the devices inside, so each device returns all of them.
-      # No replication typing (check_vma): an env's constant fields (a ``done`` that is
-      # always 0) are device-invariant in one branch of its reset ``cond`` and per-device in
-      # the other. That replicated outputs are equal on every device is tested instead.
-      step = jax.shard_map(step, mesh=self.mesh, in_specs=(self.specs,),
-                           out_specs=(self.specs, P()), check_vma=False)
-    return jax.jit(step, donate_argnums=0)
+    if self.mesh is None:
+      return jax.jit(step, donate_argnums=0)
+    # Metrics are reduced over the devices inside, so each device returns all of them.
+    # No replication typing (check_vma): an env's constant fields (a ``done`` that is
+    # always 0) are device-invariant in one branch of its reset ``cond`` and per-device in
+    # the other. That replicated outputs are equal on every device is tested instead.
+    step = jax.shard_map(step, mesh=self.mesh, in_specs=(self.specs,),
+                         out_specs=(self.specs, P()), check_vma=False)
+    # The shardings are asked for again: out_specs alone give a leaf of size 0 (MJX's ``act``
+    # without activations) a replicated sharding, which the compiled step then refuses as
+    # its next input.
+    return jax.jit(step, donate_argnums=0,
+                   out_shardings=(self.shardings, NamedSharding(self.mesh, P())))
 
   def dispatch(self, compiled):
     """The compiled step as the loop calls it: itself, except on several CPU devices.

@@ -175,6 +175,17 @@ def test_sweep_configs_follow_the_spec():
                                                     for c in cells}
 
 
+def test_anchor_sweep_checks_the_spec_first(tmp_path, capsys):
+  """A spec that ``d4pg-bench sweep`` refuses starts no anchor: one line, exit 2."""
+  spec = tmp_path / "spec.toml"
+  spec.write_text(pathlib.Path("sweeps/suite.toml").read_text().replace(
+      'task_backends = {humanoid_run = ["warp"]}', 'task_backends = {humanoid_run = ["wrap"]}'))
+  assert anchor_brax.main(["sweep", str(spec), "--out", str(tmp_path / "runs")]) == 2
+  err = capsys.readouterr().err
+  assert "Did you mean 'warp'?" in err and err.count("\n") == 1
+  assert not (tmp_path / "runs").exists()
+
+
 def test_anchor_logs_are_readable_runs(tmp_path):
   """What an anchor writes loads in the reports like any run."""
   d = tmp_path / "cartpole_swingup-mjx-brax_ppo-seed0"

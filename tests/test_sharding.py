@@ -21,6 +21,7 @@ import subprocess
 import sys
 
 import flax.serialization
+import flax.struct
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -64,17 +65,24 @@ def toy_make_env(spec, backend: str, restart: str) -> BatchedEnv:
   return toy_env().replace(restart=restart)
 
 
+@flax.struct.dataclass
+class _ToyPhysics(ToyState):
+  """The toy's state, with a leaf of size 0 as MJX's and MuJoCo Warp's data have (``act`` of
+  a model without actuator activations): on several devices a program's zero-size outputs
+  come back replicated unless their sharding is asked for, and the next call refuses them."""
+  act: jax.Array
+
+
 def toy_env() -> BatchedEnv:
   def reset(key):
     del key  # every episode starts alike, whichever key a device resets with
-    return ToyState(obs=jnp.array([1.0, 0.0, 1.0]), reward=jnp.float32(0),
-                    done=jnp.float32(0), t=jnp.float32(0))
+    return _ToyPhysics(obs=jnp.array([1.0, 0.0, 1.0]), reward=jnp.float32(0),
+                       done=jnp.float32(0), t=jnp.float32(0), act=jnp.zeros((0,)))
 
   def step(s, action):
     t = s.t + 1
     obs = jnp.stack([jnp.cos(t), jnp.sin(t), jnp.ones(())])
-    return ToyState(obs=obs, reward=1.0 - 2.0 * jnp.square(action[0] - 0.5),
-                    done=jnp.float32(0), t=t)
+    return s.replace(obs=obs, reward=1.0 - 2.0 * jnp.square(action[0] - 0.5), t=t)
 
   return make_toy_env(TASK, EPISODE, reset, step)
 
