@@ -83,8 +83,8 @@ def main(argv=None) -> int:
   if bad:
     p.error(f"--refill-every must be 0 or a divisor of --steps ({a.steps}), got {bad}")
   # "cond" never refills (every step restarts in its own cond), so it has one cell.
-  cells = [(r, e or a.steps) if r == "ahead" else (r, None)
-           for r in a.restarts for e in (a.refill_every if r == "ahead" else [0])]
+  ahead = [e or a.steps for e in a.refill_every]
+  cells = [(r, every) for r in a.restarts for every in (ahead if r == "ahead" else [None])]
   rows = []
   command = "python -m benchmarks.bench_sim " + " ".join(argv or sys.argv[1:])
   save = lambda echo=True: write(a.out, "bench-sim", rows, command, echo)

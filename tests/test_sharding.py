@@ -13,6 +13,7 @@ episodes. Its return is 5 for the untrained policy (a ~ 0) and 10 at a = 0.5.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import pathlib
 import pickle
@@ -57,6 +58,7 @@ TOY_PPO = PPOConfig(num_envs=8, unroll_length=5, batch_size=4, num_minibatches=4
                     num_updates_per_batch=2, entropy_cost=0.0, policy_layer_sizes=(16, 16),
                     value_layer_sizes=(16, 16), gae_per_minibatch=False)
 TOY_PPO_GAE = dataclasses.replace(TOY_PPO, gae_per_minibatch=True)
+PPO_ITERATION = TOY_PPO.num_envs * TOY_PPO.rollout_length  # actor steps
 
 
 def toy_make_env(spec, backend: str, restart: str) -> BatchedEnv:
@@ -85,6 +87,17 @@ def toy_env() -> BatchedEnv:
     return s.replace(obs=obs, reward=1.0 - 2.0 * jnp.square(action[0] - 0.5), t=t)
 
   return make_toy_env(TASK, EPISODE, reset, step)
+
+
+REAL_MAKE_ENV = train_lib.make_env  # before the worker patches in the toy
+
+
+def real_ppo(out) -> train_lib.Experiment:
+  """PPO at TOY_PPO's sizes on a real MJX task split 4 ways: 2 iterations, each followed by
+  an evaluation of full episodes."""
+  run = RunConfig(algo="ppo", task=TASK, backend="mjx", env_steps=2 * PPO_ITERATION,
+                  eval_every=PPO_ITERATION, eval_envs=2, out=str(out), progress="none", devices=D)
+  return train_lib.resolve(run, dataclasses.asdict(TOY_PPO))
 
 
 def toy_d4pg():
@@ -207,6 +220,10 @@ def _four_device_worker(out: pathlib.Path) -> None:
   results["ppo_obs_count"] = np.asarray(state.obs_stats.count)
   results["ppo_env_spec"] = tuple(state.env_state.obs.sharding.spec)
   results["ppo_replicas_equal"] = _replicas_equal(state, ppo.specs)
+
+  # A real task, as the toy env cannot stand for every leaf of MJX's data.
+  train_lib.make_env = REAL_MAKE_ENV
+  train_lib.train(real_ppo(out / "real"))
 
   errors = {}
   for n in (3, 8):
@@ -490,10 +507,21 @@ def test_ppo_runs_on_4_devices(four_devices):
   results, _ = four_devices()
   assert results["ppo_env_spec"] == (None, AXIS)
   assert results["ppo_replicas_equal"]
-  steps = TOY_PPO.num_envs * TOY_PPO.rollout_length
-  np.testing.assert_array_equal(results["ppo_obs_count"], [2 * steps] * SEEDS)
+  np.testing.assert_array_equal(results["ppo_obs_count"], [2 * PPO_ITERATION] * SEEDS)
   for k, v in results["ppo_metrics"].items():
     assert v.shape == (SEEDS,) and np.all(np.isfinite(v)), k
+
+
+def test_real_task_trains_on_4_devices(four_devices):
+  """PPO on pendulum_swingup's MJX physics, split 4 ways, runs its iterations and evaluations
+  to the end (until session 33 a real task died at its second iteration: a zero-size leaf
+  of MJX's data came back replicated from the sharded step)."""
+  _, out = four_devices()
+  (d,) = (out / "real").iterdir()
+  assert logs.read_json(d / logs.META)["status"] == "finished"
+  lines = [json.loads(line) for line in (d / logs.METRICS).read_text().splitlines()]
+  assert [line["actor_steps"] for line in lines] == [0, PPO_ITERATION, 2 * PPO_ITERATION]
+  assert all(np.isfinite(line["eval_return_mean"]) for line in lines)
 
 
 def test_replay_and_priorities_are_sharded(four_devices):
