@@ -43,9 +43,10 @@ def git_commit(cwd: pathlib.Path = _CODE) -> str:
 
 
 def git_modified(cwd: pathlib.Path = _CODE) -> list[str] | None:
-  """The Python files whose working copy differs from ``git_commit`` (staged or not): a run
-  made with uncommitted code names it. None when git cannot say."""
-  out = _git("diff", "--name-only", "HEAD", "--", "*.py", cwd=cwd)
+  """The Python files of the whole repository whose working copy differs from ``git_commit``
+  (staged or not): a run made with uncommitted code names it. None when git cannot say."""
+  # ":(top)": a plain "*.py" is relative to cwd, this package, and missed every other one.
+  out = _git("diff", "--name-only", "HEAD", "--", ":(top)*.py", cwd=cwd)
   return None if out is None else out.splitlines()
 
 

@@ -247,7 +247,25 @@ def _playground(spec: TaskSpec, impl: str):
     from mujoco_playground import dm_control_suite
     # Playground's default impl is warp: always name it. Its own time limit is not used here.
     env = dm_control_suite.load(spec.source_name, config_overrides={"impl": impl})
+  env = _on_this_process(env, impl)
   return _without_overflow_prints(env) if impl == "warp" else env
+
+
+def _on_this_process(env, impl: str):
+  """The env with its model on this process's first device.
+
+  MJX's ``put_model`` puts the model on ``jax.devices()[0]``, which in a run of several
+  processes (``--distributed``) is process 0's: any other process then fails to trace its
+  first program, as a jitted function may not close over an array it cannot address, and
+  cannot copy the model over either (no cross-host transfers). So there the model is put
+  again from ``mj_model``, as every Playground env builds it (``put_model(mj_model, impl)``,
+  nothing changed after). With one process the two devices are one: nothing is done.
+  """
+  if jax.process_count() == 1:
+    return env
+  from mujoco import mjx
+  env._mjx_model = mjx.put_model(env.mj_model, impl=impl, device=jax.local_devices()[0])
+  return env
 
 
 def _without_overflow_prints(env):

@@ -116,20 +116,26 @@ def _tensorboard_scalars(log_dir: pathlib.Path) -> dict[str, list[tuple[int, flo
 
 
 def test_meta_names_the_uncommitted_python_files(tmp_path):
-  """A run from a dirty tree says which code was not the commit's; other files do not count."""
+  """A run from a dirty tree says which code was not the commit's, in every directory, asked
+  from a package's own (as ``harness/`` asks); other files do not count."""
   def git(*args):
     subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path,
                    check=True, capture_output=True)
+  package = tmp_path / "harness"
+  package.mkdir()
   (tmp_path / "a.py").write_text("x = 1\n")
+  (package / "b.py").write_text("y = 1\n")
   (tmp_path / "log.txt").write_text("1\n")
   git("init", "-q")
   git("add", ".")
   git("commit", "-qm", "c")
-  assert meta_lib.git_modified(tmp_path) == []
-  assert len(meta_lib.git_commit(tmp_path)) == 40
+  assert meta_lib.git_modified(package) == []
+  assert len(meta_lib.git_commit(package)) == 40
   (tmp_path / "a.py").write_text("x = 2\n")
+  (package / "b.py").write_text("y = 2\n")
   (tmp_path / "log.txt").write_text("2\n")
-  assert meta_lib.git_modified(tmp_path) == ["a.py"]
+  assert meta_lib.git_modified(package) == ["a.py", "harness/b.py"]
+  assert meta_lib.git_modified(tmp_path) == ["a.py", "harness/b.py"]
   assert meta_lib.git_modified(tmp_path / "nowhere") is None
 
 
