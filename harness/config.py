@@ -82,6 +82,11 @@ class RunConfig:
       raise ValueError("eval_every must be > 0 and eval_envs >= 1")
     if self.log_every < 0 or self.checkpoint_every < 0:
       raise ValueError("log_every and checkpoint_every must be >= 0")
+    if self.distributed and self.backend == "warp":
+      # Session 33, on 2 CPU processes: the compiled step wanted 2 more inputs than the state
+      # (constants JAX hoists out of MuJoCo Warp's programs), so every process died at once.
+      raise ValueError("--distributed runs on backends mjx and brax, not yet on warp "
+                       "(README, 'Several GPUs')")
 
   @property
   def variant(self) -> str:

@@ -36,6 +36,7 @@ starts). Under any vmap, mjx and brax reset and step all the seeds' envs as one 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 from typing import Any, Callable
@@ -247,25 +248,34 @@ def _playground(spec: TaskSpec, impl: str):
     from mujoco_playground import dm_control_suite
     # Playground's default impl is warp: always name it. Its own time limit is not used here.
     env = dm_control_suite.load(spec.source_name, config_overrides={"impl": impl})
-  env = _on_this_process(env, impl)
   return _without_overflow_prints(env) if impl == "warp" else env
 
 
-def _on_this_process(env, impl: str):
-  """The env with its model on this process's first device.
+@contextlib.contextmanager
+def _models_on_this_process():
+  """Inside, ``mjx.put_model`` puts a model on this process's first device unless told one.
 
-  MJX's ``put_model`` puts the model on ``jax.devices()[0]``, which in a run of several
-  processes (``--distributed``) is process 0's: any other process then fails to trace its
-  first program, as a jitted function may not close over an array it cannot address, and
-  cannot copy the model over either (no cross-host transfers). So there the model is put
-  again from ``mj_model``, as every Playground env builds it (``put_model(mj_model, impl)``,
-  nothing changed after). With one process the two devices are one: nothing is done.
+  Its default is ``jax.devices()[0]``, which in a run of several processes (``--distributed``)
+  is process 0's: any other process then fails to trace its first program, as a jitted
+  function may not close over an array it cannot address, nor copy one across hosts.
+  Playground's envs, Brax's ``mjcf.load`` and ours all call ``mjx.put_model(m, impl=...)``
+  while they are built, so the default is changed here, while they are built, and not in
+  each of them. With one process the two devices are one, and nothing is changed.
   """
   if jax.process_count() == 1:
-    return env
+    yield
+    return
   from mujoco import mjx
-  env._mjx_model = mjx.put_model(env.mj_model, impl=impl, device=jax.local_devices()[0])
-  return env
+  put_model = mjx.put_model
+
+  def on_this_process(m, device=None, *args, **kwargs):
+    return put_model(m, device or jax.local_devices()[0], *args, **kwargs)
+
+  mjx.put_model = on_this_process
+  try:
+    yield
+  finally:
+    mjx.put_model = put_model
 
 
 def _without_overflow_prints(env):
@@ -309,10 +319,11 @@ def _build(spec: TaskSpec, backend: str) -> BatchedEnv:
   """The env of ``spec`` on ``backend``, built once whatever the restart."""
   check_backend(spec, backend)
   _check_import(backend)
-  if backend == "brax":
-    raw = _brax_env(spec)
-  else:
-    raw = _playground(spec, "jax" if backend == "mjx" else "warp")
+  with _models_on_this_process():
+    if backend == "brax":
+      raw = _brax_env(spec)
+    else:
+      raw = _playground(spec, "jax" if backend == "mjx" else "warp")
   # Jitted once per env: a program that steps the env (training, evaluation, a reset inside
   # a step) then reuses the per-env trace instead of tracing the physics again. Tracing MJX is
   # seconds on a CPU (evaluating PPO on cartpole_swingup: 11 s to trace, 3-4 s with this); the

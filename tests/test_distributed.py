@@ -18,7 +18,7 @@ from harness import logs
 
 PROCESSES, LOCAL_DEVICES = 2, 2
 # PPO on 4 devices: one env and one unroll of 5 steps each, 20 actor steps per iteration.
-FLAGS = ["--algo", "ppo", "--task", "pendulum_swingup", "--backend", "mjx", "--num-envs", 4,
+FLAGS = ["--algo", "ppo", "--task", "pendulum_swingup", "--num-envs", 4,
          "--unroll-length", 5, "--batch-size", 4, "--num-minibatches", 1,
          "--num-updates-per-batch", 1, "--policy-layer-sizes", 16, 16, "--value-layer-sizes",
          16, 16, "--eval-every", 20, "--eval-envs", 2, "--progress", "none"]
@@ -56,7 +56,8 @@ def test_train_and_resume_across_processes(processes, tmp_path):
   """The run spans the 4 devices of both processes; process 0 alone writes it (its metrics
   at every evaluation, a checkpoint gathered from both); both resume it, from the directory
   they share, to a larger budget."""
-  processes("train", *FLAGS, "--env-steps", 40, "--distributed", "--out", tmp_path)
+  processes("train", *FLAGS, "--backend", "mjx", "--env-steps", 40, "--distributed", "--out",
+            tmp_path)
   (d,) = tmp_path.iterdir()
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "finished" and meta["devices"] == PROCESSES * LOCAL_DEVICES
@@ -67,3 +68,15 @@ def test_train_and_resume_across_processes(processes, tmp_path):
   assert [line["actor_steps"] for line in lines] == [0, 20, 40, 60]
   assert all(line["eval_return_count"] == 2 for line in lines)
   assert logs.read_json(d / logs.META)["resumed"] == 1
+
+
+def test_warp_is_refused(cli, tmp_path):
+  """warp with --distributed: one line naming the backends that work, before any process
+  joins the others, and nothing written."""
+  proc = cli("train", *FLAGS, "--backend", "warp", "--env-steps", 20, "--distributed",
+             "--out", tmp_path / "runs")
+  assert proc.returncode == 2
+  assert proc.stderr.strip().splitlines() == [
+      "d4pg-bench: error: --distributed runs on backends mjx and brax, not yet on warp "
+      "(README, 'Several GPUs')"]
+  assert not (tmp_path / "runs").exists()

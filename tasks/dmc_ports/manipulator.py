@@ -152,9 +152,7 @@ class BringBall(mjx_base.ModelEnv):
     # max_contact_points culling is for the simulation, not for deciding "no contact".
     check = mujoco.MjModel.from_xml_string(make_xml(), self._model_assets)
     check.numeric_data[:] = -1
-    # On this process's device: put_model's default is process 0's (tasks/env.py,
-    # _on_this_process).
-    self._check_model = mjx.put_model(check, impl="jax", device=jax.local_devices()[0])
+    self._check_model = mjx.put_model(check, impl="jax")
 
   # ------------------------------------------------------------------ initial state
 
