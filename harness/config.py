@@ -83,8 +83,8 @@ class RunConfig:
     if self.log_every < 0 or self.checkpoint_every < 0:
       raise ValueError("log_every and checkpoint_every must be >= 0")
     if self.distributed and self.backend == "warp":
-      # Session 33, on 2 CPU processes: the compiled step wanted 2 more inputs than the state
-      # (constants JAX hoists out of MuJoCo Warp's programs), so every process died at once.
+      # Session 33, on 2 CPU processes: the compiled step's executable wanted 2 inputs more
+      # than its constants and the state (cause not known), so every process died at once.
       raise ValueError("--distributed runs on backends mjx and brax, not yet on warp "
                        "(README, 'Several GPUs')")
 
