@@ -24,6 +24,8 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 FAST_COMPILE = {"xla_backend_optimization_level": 0, "xla_llvm_disable_expensive_passes": True,
                 "xla_cpu_use_fusion_emitters": False}
 """XLA options for quick compiles of code that runs for a few steps."""
+FAST_COMPILE_FLAGS = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE.items())
+"""The same, as ``XLA_FLAGS`` for a subprocess."""
 
 _CACHE_FLAGS = ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
                 "jax_persistent_cache_min_entry_size_bytes")
@@ -80,8 +82,7 @@ def cli(compile_cache):
   cache; with ``popen=True`` it returns the running ``Popen`` instead of waiting; ``unset``
   names environment variables to leave out, ``extra_env`` adds some.
   """
-  flags = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE.items())
-  env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": flags,
+  env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": FAST_COMPILE_FLAGS,
          "JAX_COMPILATION_CACHE_DIR": str(compile_cache),
          "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
          "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0"}

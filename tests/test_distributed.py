@@ -34,8 +34,7 @@ def _free_port() -> int:
 def processes(cli):
   """``processes(*args)``: ``d4pg-bench ARGS`` in every process of one distributed run; fails
   unless every process exits 0."""
-  from conftest import FAST_COMPILE
-  flags = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE.items())
+  from conftest import FAST_COMPILE_FLAGS as flags
 
   def run(*args):
     base = {"XLA_FLAGS": f"{flags} --xla_force_host_platform_device_count={LOCAL_DEVICES}",

@@ -249,9 +249,8 @@ def _replicas_equal(state, specs) -> bool:
 def four_devices(compile_cache, tmp_path_factory):
   """Starts the 4-device half at once (it runs while this process computes its own half);
   ``four_devices()`` waits for it and returns (its results, its output directory)."""
-  from conftest import FAST_COMPILE
+  from conftest import FAST_COMPILE_FLAGS as flags
   out = tmp_path_factory.mktemp("four-devices")
-  flags = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE.items())
   path = os.pathsep.join(filter(None, (str(REPO), os.environ.get("PYTHONPATH"))))
   env = {**os.environ, "JAX_PLATFORMS": "cpu", "PYTHONPATH": path,
          "XLA_FLAGS": f"{flags} --xla_force_host_platform_device_count={D}",
