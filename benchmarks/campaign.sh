@@ -321,7 +321,24 @@ case $part in
   # earlier call, part.ab to part.ad by this one or an earlier one.
   s32d) BACKEND=warp train d4pg humanoid_run 1.5 260 d4pg_b4096_lr3e-4 "${B4096[@]}"
         BACKEND=warp anchor ppo humanoid_run 1.5 300 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s7s, s9s)"; exit 2 ;;
+  # Session 34 (1 800 s, three calls on one warm machine): issue 7's comparison at equal
+  # wall-clock on one card for the two tasks with thresholds that lacked it, walker_walk (900)
+  # and cheetah_run (600), then the paper's ablations on walker_walk. One minute each: D4PG
+  # compiles in ~100 s and an evaluation of 10 walker episodes takes ~7 s (session 4), so
+  # evaluating every 400 k steps (~8.5 s of training) keeps evaluation under half the
+  # training time. Our PPO on walker_walk and Brax PPO there are session 32's (H100); the sim
+  # ceilings of both tasks on H100s are sessions 6 and 32's.
+  s34a) EVAL_EVERY=400000 train d4pg walker_walk 1.0 250 d4pg_b4096_lr3e-4 "${B4096[@]}"
+        anchor sac walker_walk 1.0 230 ;;
+  s34b) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr3e-4 "${B4096[@]}"
+        anchor sac cheetah_run 1.0 230 ;;
+  s34c) anchor ppo cheetah_run 1.0 200
+        EVAL_EVERY=400000 train d3pg walker_walk 1.0 200 d3pg_b4096_lr3e-4 "${B4096[@]}"
+        EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1 ;;
+  # s34d: the third ablation, for what the budget leaves after s34c (~200 s).
+  s34d) EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
+          --no-prioritized ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34d, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
