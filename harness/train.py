@@ -247,9 +247,9 @@ class _Loop:
         if stopping or done or self._due(iteration, per_iter):
           jax.block_until_ready(state)
           self.wall_clock_s += time.perf_counter() - tic
-          stacked = _stack_metrics(pending)
+          stacked, window = _stack_metrics(pending), len(pending)
           pending = []
-          self._check_finite(stacked, state, steps)
+          self._check_finite(stacked, state, steps, per_iter, window)
           train_metrics = _nanmean(stacked)
           evaluate_now = done or stopping or _crossed(iteration, per_iter, run.eval_every)
           eval_result = self._evaluate(state, iteration) if evaluate_now else None
@@ -336,16 +336,39 @@ class _Loop:
       checkpoint.save(d, self.layout.seed_part(host, i), iteration=iteration,
                       with_replay=self.exp.run.checkpoint_replay)
 
-  def _check_finite(self, stacked, state, steps) -> None:
-    """Losses of every iteration since the last line, and the policy, must be finite."""
+  def _check_finite(self, stacked, state, steps: int, per_iter: int, window: int) -> None:
+    """Losses of every iteration since the last line, and the policy, must be finite.
+
+    A non-finite loss writes that window's metrics, per iteration, to each seed's
+    ``divergence.json`` before it stops the run: the line means hide where it began.
+    """
     for k, v in stacked.items():
       if k.endswith("loss") and not np.all(np.isfinite(v)):
-        raise NonFiniteError(f"non-finite train/{k} at actor step {steps}; the last good "
-                             f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+        first_step = steps - (window - 1) * per_iter
+        bad_seeds = [self.seeds[i] for i in np.flatnonzero(~np.all(np.isfinite(v), axis=0))]
+        first = first_step + int(np.argmax(~np.all(np.isfinite(v), axis=1))) * per_iter
+        for i, d in enumerate(self.dirs if self.main else ()):
+          _write_divergence(d, stacked, i, first_step, per_iter)
+        raise NonFiniteError(
+            f"non-finite train/{k} at actor step {steps} (first at step {first}, seeds "
+            f"{', '.join(map(str, bad_seeds))}; the window's metrics are in each run's "
+            f"{DIVERGENCE}); the last good checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
     params = self.layout.local(jax.vmap(self.algo.policy_params)(state))
     if not all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree.leaves(params)):
       raise NonFiniteError(f"non-finite policy parameters at actor step {steps}; the last good "
                            f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+
+
+DIVERGENCE = "divergence.json"
+
+
+def _write_divergence(d: pathlib.Path, stacked: dict[str, np.ndarray], seed_index: int,
+                      first_step: int, per_iter: int) -> None:
+  """Seed ``seed_index``'s metrics of every iteration since the last line, non-finite as null."""
+  n = len(next(iter(stacked.values())))
+  logs.write_json_atomic(d / DIVERGENCE, {
+      "actor_steps": [first_step + j * per_iter for j in range(n)],
+      "metrics": {k: [_finite_or_none(x) for x in v[:, seed_index]] for k, v in stacked.items()}})
 
 
 def _load_group(dirs, template, layout: devices.Layout):

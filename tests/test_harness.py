@@ -462,9 +462,15 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
     train_lib.train(_d4pg(tmp_path, N))
   msg = str(e.value)
   assert "\n" not in msg
-  assert re.match(r"non-finite train/\w+_loss at actor step 640; the last good checkpoint", msg)
+  assert re.match(r"non-finite train/\w+_loss at actor step 640 \(first at step 336, seeds 0;"
+                  r" .*\); the last good checkpoint", msg)
   d = tmp_path / _d4pg(tmp_path, N).run.run_name(0)
   assert str(d / checkpoint.FILE) in msg
+  window = logs.read_json(d / train_lib.DIVERGENCE)  # iterations 21 to 40, 16 steps each
+  assert window["actor_steps"] == list(range(336, 641, 16))
+  losses = window["metrics"]["critic_loss"]
+  assert len(losses) == 20 and losses[0] is None
+  assert all(x is not None for x in window["metrics"]["reward_mean"])
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "failed" and meta["error"] == msg
   iteration, arrays = _arrays(d)
