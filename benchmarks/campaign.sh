@@ -340,10 +340,11 @@ case $part in
   # iteration (divergence.json, obs_abs_max among them), then Brax PPO on cheetah_run (s34c).
   s34e) EVAL_EVERY=1000000 train d4pg walker_walk 1.5 240 d4pg_b4096_lr3e-4 "${B4096[@]}"
         anchor ppo cheetah_run 1.0 200 ;;
+  s34f) EVAL_EVERY=1000000 train d4pg walker_walk 1.5 240 d4pg_b4096_lr3e-4 "${B4096[@]}" ;;  # s34e's first
   # s34d: the third ablation, for what the budget leaves after s34c (~200 s).
   s34d) EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
           --no-prioritized ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34e, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
