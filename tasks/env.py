@@ -10,7 +10,9 @@ handled here, not by the backend, so every backend reports the same two signals:
 A step whose physics went non-finite (a simulator blow-up) is a termination with its
 observation zeroed and its reward 0, and is counted in ``nonfinite``: a NaN stored in replay
 would reach the target network, where discount 0 times NaN is still NaN, and poison every
-update after it.
+update after it. An observation past ``MAX_OBS`` counts as blown up too: a blow-up passes
+through huge finite values on its way to inf, and one of them squared in a layer norm's
+variance is inf again.
 
 Done envs restart automatically inside ``step``, in one of two ways (``RESTARTS``):
 
@@ -48,6 +50,10 @@ import jax.numpy as jnp
 from tasks.registry import check_backend, choose
 from tasks.spec import TaskSpec
 
+
+MAX_OBS = 1e10
+"""MuJoCo's ``mjMAXVAL``: ``mj_checkVel`` and ``mj_checkAcc`` take a state past it for diverged
+and reset it. Its square is still finite in float32 (< 3.4e38)."""
 
 RESTARTS = ("cond", "ahead")
 """How done envs restart (the module docstring); ``make_env``'s ``restart``."""
@@ -141,7 +147,7 @@ class BatchedEnv:
     action = jnp.clip(action, -1.0, 1.0)
     physics = self._over_envs(self._step_one)(state.physics, action)
     reward = physics.reward.astype(jnp.float32)
-    finite = jnp.all(jnp.isfinite(physics.obs), axis=-1) & jnp.isfinite(reward)
+    finite = jnp.all(jnp.abs(physics.obs) <= MAX_OBS, axis=-1) & jnp.isfinite(reward)
     obs = jnp.where(finite[:, None], physics.obs, 0.0)
     reward = jnp.where(finite, reward, 0.0)
     termination = ((physics.done > 0) | ~finite).astype(jnp.float32)

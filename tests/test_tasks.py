@@ -398,10 +398,11 @@ def test_seeds_vmapped_step_their_envs_as_one_batch():
   assert "f32[12,2]" in str(jax.make_jaxpr(step)(state, action))
 
 
-def test_a_physics_blow_up_ends_the_episode_with_finite_outputs():
-  """Env 1 blows up (NaN observation, inf reward) at its third step: that step is a
-  termination with a zeroed observation and reward 0, counted in ``nonfinite``; the env is
-  reset, and the healthy env 0 is untouched."""
+@pytest.mark.parametrize("obs_0, reward", [(jnp.nan, jnp.inf), (2e10, 1.0), (-1e30, 1.0)])
+def test_a_physics_blow_up_ends_the_episode_with_finite_outputs(obs_0, reward):
+  """Env 1 blows up at its third step (a NaN observation and inf reward, or an observation
+  past MuJoCo's bound of 1e10): that step is a termination with a zeroed observation and
+  reward 0, counted in ``nonfinite``; the env is reset, and the healthy env 0 is untouched."""
   def reset(key):
     return ToyState(obs=jnp.zeros(2), reward=jnp.float32(0), done=jnp.float32(0),
                     t=jnp.int32(0))
@@ -409,8 +410,8 @@ def test_a_physics_blow_up_ends_the_episode_with_finite_outputs():
   def step(s, action):
     t = s.t + 1
     blow_up = (action[0] > 0) & (t == 3)
-    obs = jnp.where(blow_up, jnp.array([jnp.nan, 1.0]), jnp.stack([t, 1.0]).astype(jnp.float32))
-    return s.replace(obs=obs, reward=jnp.where(blow_up, jnp.inf, 1.0), done=jnp.float32(0), t=t)
+    obs = jnp.where(blow_up, jnp.array([obs_0, 1.0]), jnp.stack([t, 1.0]).astype(jnp.float32))
+    return s.replace(obs=obs, reward=jnp.where(blow_up, reward, 1.0), done=jnp.float32(0), t=t)
 
   env = make_toy_env("pendulum_swingup", 1000, reset, step)
   state = env.reset(jax.random.PRNGKey(0), 2)
