@@ -342,17 +342,19 @@ class _Loop:
     A non-finite loss writes that window's metrics, per iteration, to each seed's
     ``divergence.json`` before it stops the run: the line means hide where it began.
     """
-    for k, v in stacked.items():
-      if k.endswith("loss") and not np.all(np.isfinite(v)):
-        first_step = steps - (window - 1) * per_iter
-        bad_seeds = [self.seeds[i] for i in np.flatnonzero(~np.all(np.isfinite(v), axis=0))]
-        first = first_step + int(np.argmax(~np.all(np.isfinite(v), axis=1))) * per_iter
-        for i, d in enumerate(self.dirs if self.main else ()):
-          _write_divergence(d, stacked, i, first_step, per_iter)
-        raise NonFiniteError(
-            f"non-finite train/{k} at actor step {steps} (first at step {first}, seeds "
-            f"{', '.join(map(str, bad_seeds))}; the window's metrics are in each run's "
-            f"{DIVERGENCE}); the last good checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+    bad = {k: ~np.isfinite(v) for k, v in stacked.items() if k.endswith("loss")}
+    bad = {k: b for k, b in bad.items() if b.any()}
+    if bad:
+      either = np.any(list(bad.values()), axis=0)  # [iterations, seeds]
+      first_step = steps - (window - 1) * per_iter
+      first = first_step + int(np.argmax(either.any(axis=1))) * per_iter
+      seeds = ", ".join(str(self.seeds[i]) for i in np.flatnonzero(either.any(axis=0)))
+      for i, d in enumerate(self.dirs if self.main else ()):
+        _write_divergence(d, stacked, i, first_step, per_iter)
+      raise NonFiniteError(
+          f"non-finite {', '.join('train/' + k for k in bad)} at actor step {steps} (first at "
+          f"step {first}, seeds {seeds}; the window's metrics are in each run's {DIVERGENCE}); "
+          f"the last good checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
     params = self.layout.local(jax.vmap(self.algo.policy_params)(state))
     if not all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree.leaves(params)):
       raise NonFiniteError(f"non-finite policy parameters at actor step {steps}; the last good "

@@ -462,7 +462,8 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
     train_lib.train(_d4pg(tmp_path, N))
   msg = str(e.value)
   assert "\n" not in msg
-  assert re.match(r"non-finite train/\w+_loss at actor step 640 \(first at step 336, seeds 0;"
+  assert re.match(r"non-finite train/actor_loss, train/critic_loss at actor step 640 \(first at"
+                  r" step 336, seeds 0;"
                   r" .*\); the last good checkpoint", msg)
   d = tmp_path / _d4pg(tmp_path, N).run.run_name(0)
   assert str(d / checkpoint.FILE) in msg
