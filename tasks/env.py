@@ -147,6 +147,7 @@ class BatchedEnv:
     action = jnp.clip(action, -1.0, 1.0)
     physics = self._over_envs(self._step_one)(state.physics, action)
     reward = physics.reward.astype(jnp.float32)
+    # NaN compares false, so the bound catches it too.
     finite = jnp.all(jnp.abs(physics.obs) <= MAX_OBS, axis=-1) & jnp.isfinite(reward)
     obs = jnp.where(finite[:, None], physics.obs, 0.0)
     reward = jnp.where(finite, reward, 0.0)

@@ -241,8 +241,8 @@ class D4PG(sharding.Sharded):
                "importance_ess": replay_lib.effective_sample_fraction(
                    w_sum, w_sq_sum, c.batch_size),
                "importance_exponent": jnp.float32(beta),
-               # Physics that blows up can return huge but finite observations, which pass the
-               # env's isfinite check into replay and overflow the critic's layer norm.
+               # How near the env's bound on observations (tasks/env.py, MAX_OBS) the batches
+               # come: huge finite values overflow the critic's layer norm.
                "obs_abs_max": shards.max(jnp.maximum(jnp.abs(batch.obs_tm1).max(),
                                                      jnp.abs(batch.obs_t).max()))}
     return state.replace(replay=replay), metrics
