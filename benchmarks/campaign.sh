@@ -328,26 +328,25 @@ case $part in
   # evaluating every 400 k steps (~8.5 s of training) keeps evaluation under half the
   # training time. Our PPO on walker_walk and Brax PPO there are session 32's (H100); the sim
   # ceilings of both tasks on H100s are sessions 6 and 32's.
-  s34a) EVAL_EVERY=400000 train d4pg walker_walk 1.0 250 d4pg_b4096_lr3e-4 "${B4096[@]}"
-        anchor sac walker_walk 1.0 230 ;;
-  s34b) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr3e-4 "${B4096[@]}"
-        anchor sac cheetah_run 1.0 230 ;;
+  s34a|s34b) task=$([ "$part" = s34a ] && echo walker_walk || echo cheetah_run)
+        EVAL_EVERY=400000 train d4pg "$task" 1.0 250 d4pg_b4096_lr3e-4 "${B4096[@]}"
+        anchor sac "$task" 1.0 230 ;;
   s34c) anchor ppo cheetah_run 1.0 200
         EVAL_EVERY=400000 train d3pg walker_walk 1.0 200 d3pg_b4096_lr3e-4 "${B4096[@]}"
         EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1 ;;
   # s34e: s34a's D4PG on walker_walk went non-finite at 3.17 M steps, ~60 s into its minute
   # (seed unknown): the same run for 1.5 minutes, now writing the window's metrics per
   # iteration (divergence.json, obs_abs_max among them), then Brax PPO on cheetah_run (s34c).
-  s34e) EVAL_EVERY=1000000 train d4pg walker_walk 1.5 240 d4pg_b4096_lr3e-4 "${B4096[@]}"
-        anchor ppo cheetah_run 1.0 200 ;;
-  s34f) EVAL_EVERY=1000000 train d4pg walker_walk 1.5 240 d4pg_b4096_lr3e-4 "${B4096[@]}" ;;  # s34e's first
+  # s34f: its first run alone.
+  s34e|s34f) EVAL_EVERY=1000000 train d4pg walker_walk 1.5 240 d4pg_b4096_lr3e-4 "${B4096[@]}"
+        [ "$part" = s34f ] || anchor ppo cheetah_run 1.0 200 ;;
   # s35a: D4PG in Brax SAC's shape (128 envs, batch 512: 8 updates of 512 per 128 env steps,
   # SAC's replay ratio and update count per env step), s34's step size, on s34's two tasks:
   # does D4PG reach SAC's sample efficiency when it updates as often?
-  s35a) EVAL_EVERY=200000 train d4pg walker_walk 1.0 250 d4pg_k128_b512_lr3e-4 --num-envs 128 \
-          --batch-size 512 --actor-lr 3e-4 --critic-lr 3e-4
-        EVAL_EVERY=200000 train d4pg cheetah_run 1.0 250 d4pg_k128_b512_lr3e-4 --num-envs 128 \
-          --batch-size 512 --actor-lr 3e-4 --critic-lr 3e-4 ;;
+  s35a) for task in walker_walk cheetah_run; do
+          EVAL_EVERY=200000 train d4pg "$task" 1.0 250 d4pg_k128_b512_lr3e-4 --num-envs 128 \
+            --batch-size 512 --actor-lr 3e-4 --critic-lr 3e-4
+        done ;;
   # s34d: the third ablation, for what the budget leaves after s34c (~200 s).
   s34d) EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
           --no-prioritized ;;

@@ -247,9 +247,9 @@ class _Loop:
         if stopping or done or self._due(iteration, per_iter):
           jax.block_until_ready(state)
           self.wall_clock_s += time.perf_counter() - tic
-          stacked, window = _stack_metrics(pending), len(pending)
+          stacked = _stack_metrics(pending)
           pending = []
-          self._check_finite(stacked, state, steps, per_iter, window)
+          self._check_finite(stacked, state, steps, per_iter)
           train_metrics = _nanmean(stacked)
           evaluate_now = done or stopping or _crossed(iteration, per_iter, run.eval_every)
           eval_result = self._evaluate(state, iteration) if evaluate_now else None
@@ -336,7 +336,7 @@ class _Loop:
       checkpoint.save(d, self.layout.seed_part(host, i), iteration=iteration,
                       with_replay=self.exp.run.checkpoint_replay)
 
-  def _check_finite(self, stacked, state, steps: int, per_iter: int, window: int) -> None:
+  def _check_finite(self, stacked, state, steps: int, per_iter: int) -> None:
     """Losses of every iteration since the last line, and the policy, must be finite.
 
     A non-finite loss writes that window's metrics, per iteration, to each seed's
@@ -346,11 +346,11 @@ class _Loop:
     bad = {k: b for k, b in bad.items() if b.any()}
     if bad:
       either = np.any(list(bad.values()), axis=0)  # [iterations, seeds]
-      first_step = steps - (window - 1) * per_iter
-      first = first_step + int(np.argmax(either.any(axis=1))) * per_iter
+      actor_steps = steps - per_iter * np.arange(len(either))[::-1]
+      first = int(actor_steps[np.argmax(either.any(axis=1))])
       seeds = ", ".join(str(self.seeds[i]) for i in np.flatnonzero(either.any(axis=0)))
       for i, d in enumerate(self.dirs if self.main else ()):
-        _write_divergence(d, stacked, i, first_step, per_iter)
+        _write_divergence(d, stacked, i, actor_steps)
       raise NonFiniteError(
           f"non-finite {', '.join('train/' + k for k in bad)} at actor step {steps} (first at "
           f"step {first}, seeds {seeds}; the window's metrics are in each run's {DIVERGENCE}); "
@@ -365,11 +365,10 @@ DIVERGENCE = "divergence.json"
 
 
 def _write_divergence(d: pathlib.Path, stacked: dict[str, np.ndarray], seed_index: int,
-                      first_step: int, per_iter: int) -> None:
+                      actor_steps: np.ndarray) -> None:
   """Seed ``seed_index``'s metrics of every iteration since the last line, non-finite as null."""
-  n = len(next(iter(stacked.values())))
   logs.write_json_atomic(d / DIVERGENCE, {
-      "actor_steps": [first_step + j * per_iter for j in range(n)],
+      "actor_steps": actor_steps.tolist(),
       "metrics": {k: [_finite_or_none(x) for x in v[:, seed_index]] for k, v in stacked.items()}})
 
 

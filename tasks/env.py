@@ -105,7 +105,8 @@ class StepResult:
   episode_length: jax.Array
   """Length of the episode that ended here (valid where done)."""
   nonfinite: jax.Array
-  """1.0 where the physics produced a non-finite observation or reward (then a termination)."""
+  """1.0 where the physics produced a non-finite reward, or an observation past ``MAX_OBS``
+  or non-finite (then a termination)."""
 
   @property
   def done(self) -> jax.Array:

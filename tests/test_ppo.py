@@ -13,6 +13,7 @@ from algorithms.ppo import losses, ppo
 from algorithms.ppo.networks import TanhNormal
 from algorithms.ppo.ppo import PPOConfig, build
 from algorithms.registry import get_algorithm
+from tasks.env import StepResult
 from tasks.registry import REGISTRY, get_task
 
 
@@ -152,18 +153,23 @@ def test_tanh_normal_entropy_estimate_matches_quadrature():
 def test_episode_metrics_by_hand():
   # Three steps of two envs: env 0 ends an episode of return 5 at t=1, env 1 one of return 2
   # at t=2 after a physics blow-up.
-  done = _f32([[0, 0], [1, 0], [0, 1]])
-  episode_return = _f32([[1, 1], [5, 1], [0, 2]])
-  reward = _f32([[1, 1], [4, 0], [0, 1]])
   nonfinite = _f32([[0, 0], [0, 0], [0, 1]])
-  m = episodes.episode_metrics(done, episode_return, reward, nonfinite, sharding.Shards(1))
+  result = StepResult(
+      reward=_f32([[1, 1], [4, 0], [0, 1]]), termination=nonfinite,
+      truncation=_f32([[0, 0], [1, 0], [0, 0]]),
+      final_obs=_f32([[[0.5], [-1]], [[2], [0]], [[-3], [0]]]),
+      episode_return=_f32([[1, 1], [5, 1], [0, 2]]), episode_length=jnp.ones((3, 2)),
+      nonfinite=nonfinite)
+  m = episodes.episode_metrics(result, sharding.Shards(1))
   np.testing.assert_allclose(m["episodes"], 2)
   np.testing.assert_allclose(m["episode_return"], (5 + 2) / 2)
   np.testing.assert_allclose(m["reward_mean"], 7 / 6)
   np.testing.assert_allclose(m["nonfinite_steps"], 1)
+  np.testing.assert_allclose(m["obs_abs_max"], 3)
   # No episode ended: NaN, which the harness's mean over iterations skips (a 0 would count).
-  none = episodes.episode_metrics(jnp.zeros_like(done), episode_return, reward, nonfinite,
-                                  sharding.Shards(1))
+  none = episodes.episode_metrics(
+      result.replace(termination=jnp.zeros((3, 2)), truncation=jnp.zeros((3, 2))),
+      sharding.Shards(1))
   assert none["episodes"] == 0 and np.isnan(none["episode_return"])
 
 

@@ -187,8 +187,7 @@ class D4PG(sharding.Sharded):
       replay = replay_lib.insert(state.replay, *stored)
     state = state.replace(env_state=env_state, noise=noise, replay=replay, key=key,
                           actor_steps=state.actor_steps + self.steps_per_iteration)
-    return state, episodes.episode_metrics(results.done, results.episode_return,
-                                           results.reward, results.nonfinite, self.shards)
+    return state, episodes.episode_metrics(results, self.shards)
 
   def _next_noise(self, noise: jax.Array, key: jax.Array) -> jax.Array:
     c = self.config
@@ -240,11 +239,7 @@ class D4PG(sharding.Sharded):
                "importance_weight_min": shards.min(weights.min()),
                "importance_ess": replay_lib.effective_sample_fraction(
                    w_sum, w_sq_sum, c.batch_size),
-               "importance_exponent": jnp.float32(beta),
-               # How near the env's bound on observations (tasks/env.py, MAX_OBS) the batches
-               # come: huge finite values overflow the critic's layer norm.
-               "obs_abs_max": shards.max(jnp.maximum(jnp.abs(batch.obs_tm1).max(),
-                                                     jnp.abs(batch.obs_t).max()))}
+               "importance_exponent": jnp.float32(beta)}
     return state.replace(replay=replay), metrics
 
   def _update(self, state: D4PGState, batch: replay_lib.Batch, weights: jax.Array,

@@ -345,8 +345,7 @@ class PPO(sharding.Sharded):
                                     jax.random.split(key, self.config.rollout_length))
       return self.env.refill(env_state), out
     env_state, (rollout, result) = shards.run_envs(state.env_state, unroll)
-    metrics = episodes.episode_metrics(result.done, result.episode_return, result.reward,
-                                       result.nonfinite, shards)
+    metrics = episodes.episode_metrics(result, shards)
     return env_state, rollout, metrics
 
   def _values(self, value_params, obs_tm1: jax.Array, obs_t: jax.Array,
