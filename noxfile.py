@@ -30,8 +30,9 @@ def tests(session):
   session.install("-e", ".[test]")
   # XLA compiles on one core at a time, and compiling is most of these tests: one worker per
   # core (tests/conftest.py says which tests stay together). Posargs replace these options
-  # (e.g. `nox -s tests -- -n 0 -k replay`).
-  args = session.posargs or ["-n", "2", "--dist", "loadgroup"]
+  # (e.g. `nox -s tests -- -n 0 -k replay`). The slowest tests are listed, so that a CI run
+  # that nears its budget shows where the time went.
+  args = session.posargs or ["-n", "2", "--dist", "loadgroup", "--durations=15"]
   session.run("pytest", "-q", "--timeout=900", *args)
 
 
