@@ -28,7 +28,7 @@ FAST_COMPILE_FLAGS = " ".join(f"--{k}={str(v).lower()}" for k, v in FAST_COMPILE
 """The same, as ``XLA_FLAGS`` for a subprocess."""
 
 _CACHE_FLAGS = ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
-                "jax_persistent_cache_min_entry_size_bytes")
+                "jax_persistent_cache_min_entry_size_bytes", "jax_compilation_cache_max_size")
 
 
 # The every-task tests (tests/test_tasks.py) are one compile each and independent: xdist
@@ -58,7 +58,10 @@ def compile_cache(tmp_path_factory):
   from jax.experimental.compilation_cache import compilation_cache as cc
   path = tmp_path_factory.mktemp("xla-cache")
   old = {name: getattr(jax.config, name) for name in _CACHE_FLAGS}
-  for name, value in zip(_CACHE_FLAGS, (str(path), 0.0, 0)):
+  # No size limit (-1), as in the subprocesses that share the directory: a limit that an
+  # earlier in-process train left set would make this process evict, reading the access-time
+  # file of every entry, which entries written by a process without a limit lack.
+  for name, value in zip(_CACHE_FLAGS, (str(path), 0.0, 0, -1)):
     jax.config.update(name, value)
   cc.reset_cache()
   compile_ = jax.stages.Lowered.compile
