@@ -342,15 +342,17 @@ case $part in
         [ "$part" = s34f ] || anchor ppo cheetah_run 1.0 200 ;;
   # s35a: D4PG in Brax SAC's shape (128 envs, batch 512: 8 updates of 512 per 128 env steps,
   # SAC's replay ratio and update count per env step), s34's step size, on s34's two tasks:
-  # does D4PG reach SAC's sample efficiency when it updates as often?
-  s35a) for task in walker_walk cheetah_run; do
+  # does D4PG reach SAC's sample efficiency when it updates as often? s35w: walker_walk alone,
+  # for a slot of ~300 s.
+  s35a|s35w) tasks=$([ "$part" = s35a ] && echo walker_walk cheetah_run || echo walker_walk)
+        for task in $tasks; do
           EVAL_EVERY=200000 train d4pg "$task" 1.0 250 d4pg_k128_b512_lr3e-4 --num-envs 128 \
             --batch-size 512 --actor-lr 3e-4 --critic-lr 3e-4
         done ;;
   # s34d: the third ablation, for what the budget leaves after s34c (~200 s).
   s34d) EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
           --no-prioritized ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
