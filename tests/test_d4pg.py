@@ -5,12 +5,14 @@ import functools
 import re
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from algorithms.d4pg import replay as replay_lib
 from algorithms.d4pg.config import D4PGConfig
 from algorithms.d4pg.variants import build, defaults
+from tasks.env import MAX_OBS
 from tasks.registry import get_task
 
 # ---------------------------------------------------------------- config and variants
@@ -96,6 +98,12 @@ def _agent(name):
   return env, algo, jax.jit(jax.vmap(algo.init)), jax.jit(jax.vmap(algo.train_iteration))
 
 
+@functools.lru_cache(maxsize=None)
+def _jitted_update(name):
+  """jit(algo._update) of ``_agent(name)``, one compile for every test that calls it."""
+  return jax.jit(_agent(name)[1]._update)
+
+
 def _keys(seed):
   return jax.random.split(jax.random.PRNGKey(seed), _SEEDS)
 
@@ -175,6 +183,22 @@ def test_target_and_actor_params_refresh_on_their_periods():
     assert steps == max(0, 2 * (i - 3)), i
     assert _equal(state.target, state.params) == (steps % 3 == 0), i
     assert _equal(state.behaviour, state.params.actor) == (steps % 4 == 0), i
+
+
+@pytest.mark.parametrize("obs_value,finite", [(MAX_OBS, True), (1e22, False)])
+def test_an_update_on_observations_at_the_env_bound_stays_finite(obs_value, finite):
+  """An update on observations of +-MAX_OBS, the largest the env lets into replay, is finite;
+  at 1e22 the networks' first layer norm computes E[x^2] - E[x]^2 as inf - inf and the update
+  is NaN. (Finite here up to 1e20: the bound has ten orders of magnitude to spare.)"""
+  env, algo, init, _ = _agent("d4pg")
+  state = jax.tree.map(lambda x: x[0], init(_keys(0)))
+  b, size = 16, env.spec.observation_size
+  obs = jnp.broadcast_to(obs_value * (-1.0) ** jnp.arange(size), (b, size))
+  batch = replay_lib.Batch(obs_tm1=obs, action_tm1=jnp.zeros((b, env.spec.action_size)),
+                           reward_t=jnp.ones(b), discount_t=jnp.full(b, 0.99**5), obs_t=obs)
+  new, priority, metrics = _jitted_update("d4pg")(state, batch, jnp.ones(b), _keys(1)[0])
+  values = [metrics["critic_loss"], metrics["actor_loss"], priority, *jax.tree.leaves(new.params)]
+  assert all(bool(jnp.all(jnp.isfinite(v))) for v in values) == finite
 
 
 def test_same_seed_same_params():
