@@ -11,8 +11,7 @@ A step whose physics went non-finite (a simulator blow-up) is a termination with
 observation zeroed and its reward 0, and is counted in ``nonfinite``: a NaN stored in replay
 would reach the target network, where discount 0 times NaN is still NaN, and poison every
 update after it. An observation past ``MAX_OBS`` counts as blown up too: a blow-up passes
-through huge finite values on its way to inf, and a layer norm's variance E[x^2] - E[x]^2 of
-one turns into inf - inf.
+through huge finite values on its way to inf, and those turn a layer norm NaN (``MAX_OBS``).
 
 Done envs restart automatically inside ``step``, in one of two ways (``RESTARTS``):
 
@@ -54,7 +53,8 @@ from tasks.spec import TaskSpec
 MAX_OBS = 1e10
 """MuJoCo's ``mjMAXVAL``: ``mj_checkVel`` and ``mj_checkAcc`` take a state past it for diverged
 and reset it. Its square is still finite in float32 (< 3.4e38); a D4PG update on observations
-of 1e10 is finite, one on 1e22 NaN (tests/test_d4pg.py)."""
+of 1e10 is finite, one on 1e22 NaN: a layer norm's variance E[x^2] - E[x]^2 becomes inf - inf
+(tests/test_d4pg.py)."""
 
 RESTARTS = ("cond", "ahead")
 """How done envs restart (the module docstring); ``make_env``'s ``restart``."""
