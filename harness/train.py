@@ -340,7 +340,8 @@ class _Loop:
     """Losses of every iteration since the last line, and the policy, must be finite.
 
     A non-finite loss writes that window's metrics, per iteration, to each seed's
-    ``divergence.json`` before it stops the run: the line means hide where it began.
+    ``divergence.json`` before it stops the run: the evaluation lines alone would hide where
+    it began.
     """
     bad = {k: ~np.isfinite(v) for k, v in stacked.items() if k.endswith("loss")}
     bad = {k: b for k, b in bad.items() if b.any()}

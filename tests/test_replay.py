@@ -244,6 +244,37 @@ def test_inverse_cdf_by_hand_never_returns_a_zero_weight_item():
   np.testing.assert_array_equal(replay._inverse_cdf(rows, _f32([1.0, 0.0])), [2, 1])
 
 
+def test_first_above_skips_a_zero_weight_item_that_rounding_stepped_over():
+  """weights 1, 0, 1 with the cdf a tree scan can give, 1, 1 + ulp, 2: a target of 1 lies
+  inside the zero weight's one-ulp step. Counting cdf <= target picked item 1, P = 0, an
+  infinite importance weight (the batch-4096 divergence); the search takes item 2."""
+  w = _f32([1.0, 0.0, 1.0])
+  cdf = _f32([1.0, np.nextafter(np.float32(1.0), np.float32(2.0)), 2.0])
+  target = _f32([[0.5], [1.0], [1.5], [2.0]])
+  np.testing.assert_array_equal(replay._first_above(w, cdf, target), [0, 2, 2, 2])
+  # A scan that rounds down across the zero (1 + ulp, 1, 2): still the first positive above.
+  cdf_down = _f32([np.nextafter(np.float32(1.0), np.float32(2.0)), 1.0, 2.0])
+  np.testing.assert_array_equal(replay._first_above(w, cdf_down, _f32([[1.0]])), [0])
+
+
+def test_inverse_cdf_never_draws_a_zero_run_inside_xlas_cumsum():
+  """Zero runs inside positive weights, as the too-young rows of a wrapped table: for every
+  float32 u whose target lands in a step XLA's jitted cumsum takes across a zero weight,
+  the draw has positive weight. (On jax 0.10's CPU, 8 of these 200 tables have such a step;
+  the old count drew a zero item from them.)"""
+  rng = np.random.default_rng(0)
+  cumsum, draw = jax.jit(lambda w: jnp.cumsum(w, axis=-1)), jax.jit(replay._inverse_cdf)
+  for _ in range(200):
+    w = (rng.uniform(0.3, 1.0, 2048) ** 0.6).astype(np.float32)
+    start = int(rng.integers(1, 2040))
+    w[start:start + 4] = 0.0
+    cdf = np.asarray(cumsum(jnp.asarray(w)))
+    u = np.float32(cdf[start - 1] / cdf[-1]) + np.arange(-64, 64) * np.float32(2 ** -24)
+    u = u.astype(np.float32)
+    idx = np.asarray(draw(jnp.asarray(w), jnp.asarray(u[(u >= 0) & (u < 1)])))
+    assert np.all(w[idx] > 0), (start, sorted(set(idx.tolist())))
+
+
 def test_two_level_draw_matches_p_over_blocks_of_unequal_mass(draw):
   """R = 50 items in blocks of 8 (the last one padded): frequencies are p / sum p."""
   p = np.zeros(50, np.float32)

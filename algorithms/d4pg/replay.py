@@ -121,9 +121,10 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
   dependent gathers at R = 1e6. One float32 cumulative sum over all R items would round
   each item's share to a step of ~6e-8 of the total, so the rate of an item below that step
   would be off by up to half a step; two levels keep every sum to ~sqrt(R) terms. (The
-  search is a comparison count, not ``jnp.searchsorted``, whose default is a device loop of
-  log2 R launches.) alpha = 0 (uniform replay) skips all of it: every weight is 1 and the
-  sampleable items are a contiguous run of rows (``_sample_uniform``).
+  search is one pass of comparisons over each block (``_first_above``), not
+  ``jnp.searchsorted``, whose default is a device loop of log2 R launches.) alpha = 0
+  (uniform replay) skips all of it: every weight is 1 and the sampleable items are a
+  contiguous run of rows (``_sample_uniform``).
 
   With ``axis_name`` the table is shard d of D equal shards and ``batch_size`` is this
   shard's B / D: sampling is stratified. Item i of shard d is drawn with P_d(i) = p_i^alpha /
@@ -202,15 +203,27 @@ def _two_level_draw(p: jax.Array, key: jax.Array, batch_size: int) -> tuple[jax.
 
 
 def _inverse_cdf(weights: jax.Array, u: jax.Array) -> jax.Array:
-  """For [L] or [B, L] weights >= 0 and u in [0, 1) of shape [B]: per draw, the first index
-  whose cumulative weight exceeds u times the total. u < 1 keeps the target below the last
-  cumulative value; should rounding (a parallel scan need not be monotone) ever put it there,
-  the last positive weight is taken, never a zero-weight index beyond it."""
+  """For [L] or [B, L] weights >= 0 and u in [0, 1) of shape [B]: per draw, the first
+  positive-weight index whose cumulative weight exceeds u times the total."""
   cdf = jnp.cumsum(weights, axis=-1)
-  target = u[:, None] * cdf[..., -1:]
-  idx = jnp.sum(cdf <= target, axis=-1)
+  return _first_above(weights, cdf, u[:, None] * cdf[..., -1:])
+
+
+def _first_above(weights: jax.Array, cdf: jax.Array, target: jax.Array) -> jax.Array:
+  """The first index i with weight_i > 0 and cdf_i > target; the last positive weight's index
+  where no cdf_i exceeds the target (u < 1 should never give that; rounding might).
+
+  The weight test is what makes this safe. XLA's cumulative sum is a tree of partial sums,
+  on CPU as on GPU, so its rounding can step cdf up by an ulp across a zero weight. Counting
+  cdf <= target, as this search once did, then picks that zero-weight item for a target
+  inside the step. A table has a zero run inside it once it has wrapped (the too-young
+  rows); on the suite's table 1.5e-9 of draws did so on CPU. Its P(i) = 0 makes w_i = inf
+  and the batch's w / max w NaN: that was the batch-4096 divergence, at 1.8-3.7 M env steps,
+  after the first wrap at 1 M (benchmarks/results/2026-12-22-cpu-s36/).
+  """
+  hit = (cdf > target) & (weights > 0)
   last = weights.shape[-1] - 1 - jnp.argmax(weights[..., ::-1] > 0, axis=-1)
-  return jnp.minimum(idx, last)
+  return jnp.where(hit.any(axis=-1), jnp.argmax(hit, axis=-1), last)
 
 
 def _sample_uniform(replay: Replay, key: jax.Array, batch_size: int,
