@@ -97,6 +97,29 @@ def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable, see
   ax.grid(alpha=0.3)
 
 
+_LOOKALIKE_MARKERS = ("^", "s", "D", "v", "P")
+"""Markers for a line whose style another label already has ("o" marks where runs stopped)."""
+
+
+def _styles(runs: Sequence[Run], label_of: Callable, style_of: Callable) -> dict[str, dict]:
+  """One style per label, the same in every panel. Labels that ``style_of`` draws alike (two
+  D4PG variants that differ only in batch size or step size, say) keep the first one's line,
+  and each later one adds a marker of its own, so that no two lines of a figure look alike."""
+  first = {}
+  for r in sorted(runs, key=lambda r: (label_of(r), str(r.seed))):
+    first.setdefault(label_of(r), r)
+  styles, taken = {}, []
+  for i, (label, r) in enumerate(first.items()):
+    style = style_of(r, i)
+    alike = taken.count(style)
+    taken.append(style)
+    if alike:
+      style = {**style, "marker": _LOOKALIKE_MARKERS[(alike - 1) % len(_LOOKALIKE_MARKERS)],
+               "markevery": 0.1, "markersize": 5}
+    styles[label] = style
+  return styles
+
+
 def return_grid(runs: Sequence[Run], x_key: str, title: str, group_key: str = "variant",
                 style_of: Callable | None = None, label_of: Callable | None = None,
                 seed: int = 0):
@@ -107,12 +130,13 @@ def return_grid(runs: Sequence[Run], x_key: str, title: str, group_key: str = "v
   rows = math.ceil(n / cols)
   fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.2 * rows + 0.8), squeeze=False)
   label_of = label_of or (lambda r: str(getattr(r, group_key)))
+  styles = _styles(runs, label_of, style_of or variant_style)
   handles = {}
   for ax, ((task,), task_runs) in zip(axes.flat, by_task.items()):
     groups: dict[str, list[Run]] = {}
     for r in sorted(task_runs, key=lambda r: (label_of(r), str(r.seed))):
       groups.setdefault(label_of(r), []).append(r)
-    _panel(ax, groups, x_key, style_of or variant_style, seed=seed)
+    _panel(ax, groups, x_key, lambda r, i: styles[label_of(r)], seed=seed)
     ax.set_title(task)
     for h, lab in zip(*ax.get_legend_handles_labels()):
       handles.setdefault(lab, h)

@@ -95,23 +95,31 @@ def final_return_table(runs: Sequence[Run], seed: int = 0) -> Table:
 
 
 _TIME_POINTS_MIN = (1, 2, 5, 10, 20, 30, 60)
+_POINT_SLACK = 1.01
+"""An evaluation up to 1 % past a point counts at it. Our runs stop at the first iteration past
+their budget, so a one-minute run's final evaluation lands a fraction of a second after 60 s
+(60.0x s in session 36) and would otherwise drop out of the 1-min column, leaving an
+evaluation up to a whole eval interval earlier. Brax's anchors stop at their first
+evaluation past the budget, seconds after it, and keep their earlier value."""
 
 
 def return_at_time_table(runs: Sequence[Run], seed: int = 0) -> Table:
-  """Return at fixed minutes of training (the last evaluation at or before each), mean over
-  seeds with its 95 % bootstrap CI: the comparison a fixed GPU budget asks for.
+  """Return at fixed minutes of training (the last evaluation at or before each, within
+  ``_POINT_SLACK``), mean over seeds with its 95 % bootstrap CI: the comparison a fixed GPU
+  budget asks for.
 
   The points are the standard minutes up to the longest run; a variant that stopped short of
   a point shows "–" there rather than an earlier value.
   """
   longest = max((r.last("wall_clock_s") or 0.0) for r in runs)
-  points = [m for m in _TIME_POINTS_MIN if m * 60 <= longest * 1.01] or [_TIME_POINTS_MIN[0]]
+  points = [m for m in _TIME_POINTS_MIN if m * 60 <= longest * _POINT_SLACK]
+  points = points or [_TIME_POINTS_MIN[0]]
   header = ["task", "variant"] + [f"{m} min" for m in points]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     row = [task, variant]
     for m in points:
-      values = np.array([return_at_budget(r, "wall_clock_s", m * 60) for r in rs])
+      values = np.array([return_at_budget(r, "wall_clock_s", m * 60, _POINT_SLACK) for r in rs])
       values = values[np.isfinite(values)]
       if values.size < len(rs) or not values.size:
         row.append("–")

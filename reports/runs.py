@@ -148,8 +148,9 @@ def final_returns(runs: Iterable[Run], last: int = 1) -> np.ndarray:
   return np.array(out, float)
 
 
-def return_at_budget(run: Run, x_key: str, budget: float) -> float:
-  """The last eval return at or before ``budget``; NaN if none or the run stopped short.
+def return_at_budget(run: Run, x_key: str, budget: float, slack: float = 1.0) -> float:
+  """The last eval return at or before ``budget`` (or up to ``slack`` times it); NaN if none
+  or the run stopped short.
 
   A run still going (or killed) before the budget would otherwise report an early value as
   if it were the value at the budget; a finished run counts even if its last logged step
@@ -157,7 +158,7 @@ def return_at_budget(run: Run, x_key: str, budget: float) -> float:
   """
   x, y = run.evals(x_key)
   reached = run.finished or (run.last(x_key) or 0) >= budget
-  ok = x <= budget
+  ok = x <= budget * slack
   return float(y[ok][-1]) if reached and ok.any() else float("nan")
 
 

@@ -291,6 +291,19 @@ def test_return_at_time_table(tmp_path):
   assert ppo[2:] == ["50.0 [50.0, 50.0]", "–"]  # still running at 60 s: no 2-min value
 
 
+def test_return_at_time_table_counts_a_final_evaluation_just_past_the_minute(tmp_path):
+  """A one-minute run ends at the first iteration past 60 s: its evaluation at 60.4 s (0.7 %
+  past) is its 1-min value. One at 61.2 s (2 % past, as an anchor's first evaluation past its
+  budget) is not, and its 30.6 s value stands."""
+  make_run(tmp_path, "d4pg_s0", returns=(300.0, 700.0), secs_per_eval=30.2)
+  make_run(tmp_path, "sac_s0", variant="brax_sac", algo="brax_sac", returns=(400.0, 800.0),
+           secs_per_eval=30.6)
+  header, rows = report.return_at_time_table(load_runs([tmp_path]))
+  assert header == ["task", "variant", "1 min"]
+  by_variant = {r[1]: r[2] for r in rows}
+  assert by_variant == {"d4pg": "700.0 [700.0, 700.0]", "brax_sac": "400.0 [400.0, 400.0]"}
+
+
 def test_aggregates_and_probability_of_improvement(runs_root):
   scores, skipped = report.normalised_scores(load_runs([runs_root]))
   assert skipped == []
@@ -358,6 +371,26 @@ def test_critic_comparison_tells_every_variant_apart_and_keeps_its_legend_inside
   fig.canvas.draw()
   box = fig.legends[0].get_window_extent()
   assert 0 <= box.x0 and box.x1 <= fig.bbox.width and 0 <= box.y0, (box, fig.bbox)
+
+
+def test_look_alike_variants_get_markers_and_keep_their_style_in_every_panel(tmp_path):
+  """d4pg_b4096 and d4pg_k128 share the paper's style (D4PG, N = 5, prioritized): the first
+  keeps the plain line, the second adds a marker, in both panels. Variants of an algorithm
+  without a fixed style take their colour from their place among the figure's labels, not
+  the panel's: two variants alone in their panels do not share one."""
+  for task in ("walker_walk", "cheetah_run"):
+    for variant in ("d4pg_b4096", "d4pg_k128"):
+      make_run(tmp_path, f"{variant}_{task}", variant=variant, task=task)
+  make_run(tmp_path, "other_a", variant="other_a", algo="other", task="walker_walk")
+  make_run(tmp_path, "other_b", variant="other_b", algo="other", task="cheetah_run")
+  fig = figures.return_grid(load_runs([tmp_path]), "actor_steps", "t")
+  per_panel = [{l.get_label(): (l.get_color(), l.get_linestyle(), l.get_marker())
+                for l in ax.get_lines() if not l.get_label().startswith("_")}
+               for ax in fig.axes]
+  assert per_panel[0]["d4pg_b4096"] == per_panel[1]["d4pg_b4096"] == ("#4b0082", "-", "None")
+  assert per_panel[0]["d4pg_k128"] == per_panel[1]["d4pg_k128"] == ("#4b0082", "-", "^")
+  other = [p[k][0] for p in per_panel for k in p if k.startswith("other")]
+  assert len(other) == 2 and other[0] != other[1]
 
 
 def test_variant_style_follows_the_papers_conventions(tmp_path):
