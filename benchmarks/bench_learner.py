@@ -6,8 +6,9 @@
    how busy the device was: an update launch-bound on small kernels leaves it idle between
    them.
 2. One learner step split into its parts at each batch size (``--breakdown``): prioritized
-   sampling, the N-step gather, the network update, the whole step; and the binary search
-   of the sampler rolled (a device loop) against unrolled.
+   sampling, the N-step gather, the network update, the whole step; the binary search of
+   the sampler rolled (a device loop) against unrolled; and the sampler with the search it
+   had before session 36 (``sample_count_search``), for what ``replay._first_above`` costs.
 3. The full training iteration at K parallel envs, split into acting (``_act``: simulation,
    the policy, noise, replay insertion), learning (``_learn``: sampling, updates, priority
    writes) and the rest (full - act - learn), at each K and loop batch size. The parts are
@@ -195,6 +196,28 @@ def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_en
   return rows
 
 
+def _count_search(weights, cdf, target):
+  """The inverse-CDF search before session 36: the count of cdf <= target, clamped to the last
+  positive weight. It can return a zero-weight item where the scan's rounding steps across
+  one (``replay._first_above``), so it lives here only, as the baseline of its cost."""
+  idx = jnp.sum(cdf <= target, axis=-1)
+  last = weights.shape[-1] - 1 - jnp.argmax(weights[..., ::-1] > 0, axis=-1)
+  return jnp.minimum(idx, last)
+
+
+def _with_search(search, draw):
+  """``draw`` traced with ``search`` as the replay's inverse-CDF search: the module global is
+  swapped only while the jitted caller traces, so the compiled program keeps it."""
+  def traced(*args):
+    library = replay_lib._first_above
+    replay_lib._first_above = search
+    try:
+      return draw(*args)
+    finally:
+      replay_lib._first_above = library
+  return traced
+
+
 def breakdown(task, backend, batch, updates, replay_size, num_envs) -> dict:
   """Milliseconds per learner step spent in each part; each part is U calls in one scan."""
   algo, cfg, state = _filled_agent(_env(task, backend), batch_size=batch,
@@ -220,8 +243,10 @@ def breakdown(task, backend, batch, updates, replay_size, num_envs) -> dict:
       return jnp.searchsorted(cdf, jax.random.uniform(key, (batch,)) * cdf[-1], method=method)
     return draw
 
+  sample = lambda rp, k: replay_lib.sample_indices(rp, k, batch, cfg.n_step, alpha, beta)[0]
   parts = {
-      "sample": lambda rp, k: replay_lib.sample_indices(rp, k, batch, cfg.n_step, alpha, beta)[0],
+      "sample": sample,
+      "sample_count_search": _with_search(_count_search, sample),
       "sample_uniform": lambda rp, k: replay_lib.sample_indices(
           rp, k, batch, cfg.n_step, 0.0, 0.0)[0],
       "search_rolled": search("scan"),

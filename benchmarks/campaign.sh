@@ -337,9 +337,16 @@ case $part in
   # s34e: s34a's D4PG on walker_walk went non-finite at 3.17 M steps, ~60 s into its minute
   # (seed unknown): the same run for 1.5 minutes, now writing the window's metrics per
   # iteration (divergence.json, obs_abs_max among them), then Brax PPO on cheetah_run (s34c).
-  # s34f: its first run alone.
+  # s34f: after session 36's sampling fix, its first run alone: the check that the run passes
+  # 4 M steps (where s34 and s36 stopped) with its updates/s (436 on an H200 in s36) kept;
+  # then the learner's breakdown, whose sample_count_search is the sampler before the fix.
   s34e|s34f) EVAL_EVERY=1000000 train d4pg walker_walk 1.5 240 d4pg_b4096_lr3e-4 "${B4096[@]}"
-        [ "$part" = s34f ] || anchor ppo cheetah_run 1.0 200 ;;
+        if [ "$part" = s34f ]; then
+          timeout 150 python -m benchmarks.bench_learner --batch-sizes 256 4096 --breakdown \
+            --skip-loop --updates 200 --out "$out/breakdown.json" 2> "$out/breakdown.log"
+        else
+          anchor ppo cheetah_run 1.0 200
+        fi ;;
   # s35a: D4PG in Brax SAC's shape (128 envs, batch 512: 8 updates of 512 per 128 env steps,
   # SAC's replay ratio and update count per env step), s34's step size, on s34's two tasks:
   # does D4PG reach SAC's sample efficiency when it updates as often? s35w: walker_walk alone,
@@ -352,7 +359,20 @@ case $part in
   # s34d: the third ablation, for what the budget leaves after s34c (~200 s).
   s34d) EVAL_EVERY=400000 train d4pg walker_walk 1.0 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
           --no-prioritized ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s7s, s9s)"; exit 2 ;;
+  # s36a: s35w's D4PG in SAC's shape and Brax SAC on walker_walk in one call, for the
+  # same-card pair session 36 lacked (its D4PG ran on an H100, SAC in session 34 on an H200).
+  s36a) EVAL_EVERY=200000 train d4pg walker_walk 1.0 250 d4pg_k128_b512_lr3e-4 --num-envs 128 \
+          --batch-size 512 --actor-lr 3e-4 --critic-lr 3e-4
+        anchor sac walker_walk 1.0 230 ;;
+  # s36b, s36c: the paper's ablations on a second task, cheetah_run, on s34c's 400 k grid, each
+  # with its base run on the same card. The limits give D3PG's longer compile (89 s in s34c)
+  # its whole minute.
+  s36b) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr3e-4 "${B4096[@]}"
+        EVAL_EVERY=400000 train d4pg cheetah_run 1.0 210 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
+          --no-prioritized ;;
+  s36c) EVAL_EVERY=400000 train d3pg cheetah_run 1.0 230 d3pg_b4096_lr3e-4 "${B4096[@]}"
+        EVAL_EVERY=400000 train d4pg cheetah_run 1.0 210 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

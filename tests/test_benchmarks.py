@@ -430,7 +430,30 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   assert len({r["batch"] for r in loop}) == 1
   assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))
   assert breakdown["step_kernels"] > 0
-  assert all(breakdown[f"{k}_ms"] > 0 for k in ("sample", "gather", "update", "step"))
+  assert all(breakdown[f"{k}_ms"] > 0
+             for k in ("sample", "sample_count_search", "gather", "update", "step"))
+
+
+def test_the_breakdown_traces_the_sampler_with_the_search_it_is_given():
+  """``sample_count_search`` must time the old search, not the library's: the swap holds
+  while the jitted draw traces (both levels of the draw call it) and is undone after."""
+  from algorithms.d4pg import replay
+  table = replay.init(8, 2, 1, 1)
+  table = replay.insert(table, obs=jnp.zeros((4, 2, 1)), action=jnp.zeros((4, 2, 1)),
+                        reward=jnp.zeros((4, 2)), termination=jnp.zeros((4, 2)),
+                        truncation=jnp.zeros((4, 2)), next_obs=jnp.zeros((4, 2, 1)))
+  seen = []
+
+  def spy(weights, cdf, target):
+    seen.append(weights.shape)
+    return bench_learner._count_search(weights, cdf, target)
+
+  library = replay._first_above
+  draw = jax.jit(bench_learner._with_search(
+      spy, lambda rp, k: replay.sample_indices(rp, k, 5, 1, 0.6, 1.0)[0]))
+  idx = draw(table, jax.random.PRNGKey(0))
+  assert len(seen) == 2 and idx.shape == (5,)
+  assert replay._first_above is library
 
 
 def test_bench_learner_records_a_failed_candidate_and_goes_on(tmp_path, monkeypatch):
