@@ -372,7 +372,18 @@ case $part in
           --no-prioritized ;;
   s36c) EVAL_EVERY=400000 train d3pg cheetah_run 1.0 230 d3pg_b4096_lr3e-4 "${B4096[@]}"
         EVAL_EVERY=400000 train d4pg cheetah_run 1.0 210 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s7s, s9s)"; exit 2 ;;
+  # s37a: where D4PG's time to 900 on walker_walk goes. At batch 4096 it is ~12.5 k updates
+  # (1.6 M env steps at K = 1 024, replay ratio 32), at ~2.4 ms each on an H200 (s34, s36):
+  # the loop is learner-bound, so fewer updates to 900 is the lever. Two ways, each one change
+  # to s34a's run (1.60 M env steps to 900 on this 400 k grid): Adam 1e-3 (fewer updates at a
+  # larger step), and replay ratio 64 (each env step replayed twice as often: fewer env steps
+  # to 900 at half the env steps/s). Env steps to 900 compare across cards; seconds only with
+  # s34f's run on the same warm machine. ~480 s.
+  s37a) EVAL_EVERY=400000 train d4pg walker_walk 1.0 240 d4pg_b4096_lr1e-3 --batch-size 4096 \
+          --actor-lr 1e-3 --critic-lr 1e-3
+        EVAL_EVERY=400000 train d4pg walker_walk 1.0 240 d4pg_b4096_lr3e-4_rr64 "${B4096[@]}" \
+          --replay-ratio 64 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
