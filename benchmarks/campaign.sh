@@ -371,7 +371,8 @@ case $part in
         EVAL_EVERY=400000 train d4pg cheetah_run 1.0 210 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" \
           --no-prioritized ;;
   s36c) EVAL_EVERY=400000 train d3pg cheetah_run 1.0 230 d3pg_b4096_lr3e-4 "${B4096[@]}"
-        EVAL_EVERY=400000 train d4pg cheetah_run 1.0 210 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1 ;;
+        EVAL_EVERY=400000 train d4pg cheetah_run 1.0 210 d4pg_b4096_lr3e-4_n1 "${B4096[@]}" \
+          --n-step 1 ;;
   # s37a: where D4PG's time to 900 on walker_walk goes. At batch 4096 it is ~12.5 k updates
   # (1.6 M env steps at K = 1 024, replay ratio 32), at ~2.4 ms each on an H200 (s34, s36):
   # the loop is learner-bound, so fewer updates to 900 is the lever. Two ways, each one change

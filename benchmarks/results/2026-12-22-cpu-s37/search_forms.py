@@ -53,7 +53,8 @@ if __name__ == "__main__":
     draws[name] = jax.jit(_with_search(search, lambda p, k: replay._two_level_draw(p, k, batch)))
     jax.block_until_ready(draws[name](p, key))  # traced now, with this search
   idx = [np.asarray(d(p, jax.random.fold_in(key, 3))[0]) for d in draws.values()]
-  print(f"B = {batch}: indices differing from the count's:", [int((x != idx[0]).sum()) for x in idx])
+  differing = [int((x != idx[0]).sum()) for x in idx]
+  print(f"B = {batch}: indices differing from the count's:", differing)
   ms = {name: [] for name in draws}
   for _ in range(15):
     for name, draw in draws.items():
