@@ -278,8 +278,8 @@ case $part in
         anchor ppo cartpole_swingup 0.5 120
         SEEDS=1 train ppo walker_walk 0.5 150 ppo_1seed ;;
   s29b) EVAL_EVERY=4915200 train ppo walker_walk 2.1 285
-        SEED=1 anchor ppo walker_walk 1.2 305 ;;
-  s29c) SEED=2 anchor ppo walker_walk 1.2 305
+        SEED=1 anchor ppo walker_walk 1.2 295 ;;
+  s29c) SEED=2 anchor ppo walker_walk 1.2 300
         train ppo cartpole_swingup 0.75 130
         SEEDS=1 train ppo walker_walk 0.5 150 ppo_1seed ;;
   # s29h: s29a's first command alone, for a call of under 400 s (session 29 had 389 s left).

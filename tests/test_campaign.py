@@ -1,4 +1,4 @@
-"""benchmarks/campaign.sh, dry: every part's commands parse.
+"""benchmarks/campaign.sh, dry: every part's commands parse, and their time limits fit a call.
 
 A GPU call runs one part of the campaign, and a flag that its program does not take costs
 that part (session 8 found a benchmark that would have died at its first row). Here each part
@@ -24,6 +24,12 @@ from harness import cli
 CAMPAIGN = pathlib.Path(__file__).parent.parent / "benchmarks" / "campaign.sh"
 PARTS = [p for labels in re.findall(r"^  ([\w|]+)\)", CAMPAIGN.read_text(), re.M)
          for p in labels.split("|")]
+DEVICE_CALL_S = 600
+"""The device's limit on one command (``run``'s per_call_limit_s)."""
+CALL_OVERHEAD_S = 20
+"""What a call spends outside its part's commands (install.sh, packing): more than 15 s on a
+fresh machine, where session 36's s34c, 580 s of limits, was cut by the call's 595 s during
+its last command."""
 MAINS = {"benchmarks.bench_learner": bench_learner.main, "benchmarks.bench_sim": bench_sim.main,
          "benchmarks.anchor_brax": anchor_brax.main, "harness.cli": cli.main,
          "benchmarks.bench_ppo_step": bench_ppo_step.main}
@@ -34,11 +40,12 @@ class _Parsed(BaseException):
   own error handling (``except Exception``) can take it for a failure."""
 
 
-def _commands(part: str, tmp_path: pathlib.Path) -> list[list[str]]:
-  """The commands that ``campaign.sh part`` hands to ``timeout``, in order."""
+def _commands(part: str, tmp_path: pathlib.Path) -> list[tuple[float, list[str]]]:
+  """The commands that ``campaign.sh part`` hands to ``timeout``, in order, each with its
+  limit in seconds."""
   stub, log = tmp_path / "bin", tmp_path / "commands"
   stub.mkdir()
-  (stub / "timeout").write_text('#!/bin/sh\nshift\nprintf "%s\\037" "$@" >> "$CAMPAIGN_LOG"\n'
+  (stub / "timeout").write_text('#!/bin/sh\nprintf "%s\\037" "$@" >> "$CAMPAIGN_LOG"\n'
                                 'printf "\\n" >> "$CAMPAIGN_LOG"\n')
   (stub / "timeout").chmod(stat.S_IRWXU)
   env = {**os.environ, "PATH": f"{stub}:{os.environ['PATH']}", "CAMPAIGN_LOG": str(log),
@@ -48,7 +55,8 @@ def _commands(part: str, tmp_path: pathlib.Path) -> list[list[str]]:
     rc = subprocess.run(["bash", str(CAMPAIGN), part, str(tmp_path / "out")], env=env,
                         timeout=120, stdout=out, stderr=subprocess.STDOUT).returncode
   assert rc == 0, (tmp_path / "campaign.log").read_text()
-  return [line.split("\x1f")[:-1] for line in log.read_text().splitlines()]
+  fields = [line.split("\x1f")[:-1] for line in log.read_text().splitlines()]
+  return [(float(f[0]), f[1:]) for f in fields]
 
 
 def test_every_part_is_found():
@@ -58,8 +66,12 @@ def test_every_part_is_found():
 
 @pytest.mark.parametrize("part", PARTS)
 def test_every_command_of_the_part_parses(part, tmp_path, monkeypatch):
-  commands = _commands(part, tmp_path)
-  assert commands, f"part {part} runs nothing"
+  timed = _commands(part, tmp_path)
+  assert timed, f"part {part} runs nothing"
+  # The call's cut, not a command's own limit, would end a part whose limits add up to more
+  # than the call leaves them: its last command would lose its results with its log.
+  limits = [limit for limit, _ in timed]
+  assert sum(limits) <= DEVICE_CALL_S - CALL_OVERHEAD_S, (part, limits)
   real_argparse, real_tyro = argparse.ArgumentParser.parse_args, tyro.cli
 
   def stop_after(parse):
@@ -70,7 +82,7 @@ def test_every_command_of_the_part_parses(part, tmp_path, monkeypatch):
 
   monkeypatch.setattr(argparse.ArgumentParser, "parse_args", stop_after(real_argparse))
   monkeypatch.setattr(tyro, "cli", stop_after(real_tyro))
-  for command in commands:
+  for _, command in timed:
     assert command[:2] == ["python", "-m"] and command[2] in MAINS, command
     with pytest.raises(_Parsed):
       MAINS[command[2]](command[3:])
