@@ -1,4 +1,7 @@
-"""``check RUNS... --thresholds thresholds.toml [--section cpu|gpu] [--benchmark NAME]``: regression bounds.
+"""Regression bounds: run directories checked against a thresholds file's entries.
+
+  check RUNS... --thresholds thresholds.toml [--section cpu|gpu] [--benchmark NAME]
+        [--skip-missing]
 
 ``thresholds.toml`` has sections ``[[cpu]]`` and ``[[gpu]]``, each a list of entries::
 
@@ -12,8 +15,10 @@
   direction = "min"          # min: value >= bound; max: value <= bound
 
 A section matches runs by device: ``cpu`` runs whose meta device is "cpu", ``gpu`` the rest,
-since one bound cannot hold on both. Exit status: 0 all pass, 1 a bound failed, 2 a threshold
-matched no runs (or bad input).
+since one bound cannot hold on both. Exit status: 1 a bound failed; else 2 a threshold had no
+value (no run matched it, or none reached its budget) or the input was bad; else 0.
+``--skip-missing`` leaves out the thresholds that no run matches at all, for a folder that
+holds part of a benchmark (one GPU call's runs, say); it exits 2 if that leaves none.
 """
 
 from __future__ import annotations
@@ -49,6 +54,12 @@ class Outcome:
   seeds: str
   passed: bool
   message: str = ""
+  runs: int = 0  # how many runs matched the entry
+
+  @property
+  def failed(self) -> bool:
+    """A value was measured and it broke the bound (not merely missing)."""
+    return self.value is not None and not self.passed
 
 
 def load_thresholds(path) -> dict[str, list[dict[str, Any]]]:
@@ -120,10 +131,10 @@ def evaluate(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> Outcom
   if math.isnan(value):
     why = ("no matching run logged a rate" if entry["metric"] == "env_steps_per_s" else
            "no matching run reached the budget (unfinished, or no evaluation before it)")
-    return Outcome(section, entry, None, seeds, False, why)
+    return Outcome(section, entry, None, seeds, False, why, len(matched))
   bound = float(entry["bound"])
   passed = value >= bound if entry["direction"] == "min" else value <= bound
-  return Outcome(section, entry, value, seeds, passed)
+  return Outcome(section, entry, value, seeds, passed, runs=len(matched))
 
 
 def _describe(entry: dict[str, Any]) -> str:
@@ -176,12 +187,15 @@ def run_checks(runs: Sequence[Run], thresholds: dict[str, list[dict]],
 
 
 def check_main(argv: list[str] | None = None) -> int:
-  """Prints a pass/fail table; 0 all pass, 1 a bound failed, 2 missing runs or bad input."""
+  """Prints a pass/fail table; 1 a bound failed, else 2 a value missing or bad input, else 0."""
   p = argparse.ArgumentParser(prog="check", description=__doc__.splitlines()[0])
   p.add_argument("runs", nargs="+", help="run directories or folders holding them")
   p.add_argument("--thresholds", required=True, help="thresholds.toml")
   p.add_argument("--section", choices=SECTIONS, help="check only this section")
   p.add_argument("--benchmark", help="check only the entries of this benchmark")
+  p.add_argument("--skip-missing", action="store_true",
+                 help="leave out thresholds that no run matches (a folder with part of a "
+                      "benchmark's runs); exit 2 if none is left")
   args = p.parse_args(argv)
   try:
     thresholds = load_thresholds(args.thresholds)
@@ -190,20 +204,28 @@ def check_main(argv: list[str] | None = None) -> int:
     print(f"check: {e}", file=sys.stderr)
     return 2
   outcomes, notes = run_checks(runs, thresholds, args.section, args.benchmark)
+  if args.skip_missing:
+    skipped = [o for o in outcomes if o.runs == 0]
+    outcomes = [o for o in outcomes if o.runs > 0]
+    if skipped:
+      names = sorted({f"{o.entry['task']}/{o.entry['variant']}" for o in skipped})
+      notes.append(f"skipped {len(skipped)} threshold(s) that no run matches: {', '.join(names)}")
   for n in notes:
     print(n)
   if not outcomes:
     print(f"check: no thresholds to check in {args.thresholds}"
           + (f" section {args.section}" if args.section else "")
-          + (f" benchmark {args.benchmark}" if args.benchmark else ""), file=sys.stderr)
+          + (f" benchmark {args.benchmark}" if args.benchmark else "")
+          + (" that any run matches" if args.skip_missing else ""), file=sys.stderr)
     return 2
   print(format_table(outcomes))
   missing = [o for o in outcomes if o.value is None]
   for o in missing:
     print(f"check: {o.entry['task']}/{o.entry['variant']}: {o.message}", file=sys.stderr)
-  if missing:
-    return 2
-  return 0 if all(o.passed for o in outcomes) else 1
+  # A broken bound is the regression the check exists for: it outranks a missing value.
+  if any(o.failed for o in outcomes):
+    return 1
+  return 2 if missing else 0
 
 
 main = check_main

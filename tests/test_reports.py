@@ -458,6 +458,32 @@ def test_check_pass_fail_and_missing(runs_root, tmp_path, capsys):
   assert "no matching runs" in err and "nope" in err
 
 
+def test_check_a_failed_bound_outranks_a_missing_run(runs_root, tmp_path, capsys):
+  gone = _ENTRY.format(bound=1).replace('"d4pg"', '"nope"')
+  both = write_thresholds(tmp_path / "both.toml", _ENTRY.format(bound=550) + "\n" + gone)
+  assert check.check_main([str(runs_root), "--thresholds", both]) == 1
+  out = capsys.readouterr().out
+  assert "FAIL" in out and "MISSING" in out
+
+
+def test_check_skip_missing_checks_what_ran(runs_root, tmp_path, capsys):
+  """A folder with part of a benchmark: its thresholds pass or fail as usual, and those no
+  run matches are named in one note instead of failing the check."""
+  gone = _ENTRY.format(bound=1).replace('"d4pg"', '"nope"')
+  part = write_thresholds(tmp_path / "part.toml", _ENTRY.format(bound=450) + "\n" + gone)
+  assert check.check_main([str(runs_root), "--thresholds", part]) == 2
+  capsys.readouterr()
+  assert check.check_main([str(runs_root), "--thresholds", part, "--skip-missing"]) == 0
+  out = capsys.readouterr().out
+  assert "skipped 1 threshold(s) that no run matches: cartpole_swingup/nope" in out
+  assert "PASS" in out and "MISSING" not in out
+  bad = write_thresholds(tmp_path / "bad.toml", _ENTRY.format(bound=550) + "\n" + gone)
+  assert check.check_main([str(runs_root), "--thresholds", bad, "--skip-missing"]) == 1
+  only_gone = write_thresholds(tmp_path / "gone.toml", gone)
+  assert check.check_main([str(runs_root), "--thresholds", only_gone, "--skip-missing"]) == 2
+  assert "no thresholds to check" in capsys.readouterr().err
+
+
 def test_check_time_to_return_and_gpu_section(runs_root, tmp_path, capsys):
   body = """[[cpu]]
 benchmark = "quick"
