@@ -3,7 +3,8 @@
 A GPU call runs one part of the campaign, and a flag that its program does not take costs
 that part (session 8 found a benchmark that would have died at its first row). Here each part
 runs with a ``timeout`` that only records its command, and each recorded command is handed to
-its program's own parser, which is stopped before the program does any work.
+its program's own parser, which is stopped before the program does any work. Last, git must
+keep what a call brings back to a results folder: its run logs, not their checkpoints.
 """
 
 from __future__ import annotations
@@ -86,3 +87,20 @@ def test_every_command_of_the_part_parses(part, tmp_path, monkeypatch):
     assert command[:2] == ["python", "-m"] and command[2] in MAINS, command
     with pytest.raises(_Parsed):
       MAINS[command[2]](command[3:])
+
+
+@pytest.mark.parametrize("path,kept", [
+    ("benchmarks/results/D-card-sN/callN-PART/runs/RUN-seed0/metrics.jsonl", True),
+    ("benchmarks/results/D-card-sN/callN-PART/runs/RUN-seed0/meta.json", True),
+    ("benchmarks/results/D-cpu-sN/runs/RUN-seed0/config.json", True),
+    ("benchmarks/results/D-card-sN/callN-PART/runs/RUN-seed0/checkpoints/latest.msgpack", False),
+    ("runs/RUN-seed0/metrics.jsonl", False)])
+def test_git_keeps_the_run_logs_of_a_results_folder(path, kept):
+  """A call's runs unpack into ``callN-PART/runs/`` of its session's results folder. Until
+  session 37 .gitignore re-included ``runs/`` one level down only, so sessions 32-36's GPU
+  run logs never reached the repository; only the reports made from them did."""
+  root = CAMPAIGN.parent.parent
+  if subprocess.run(["git", "-C", str(root), "rev-parse"], capture_output=True).returncode:
+    pytest.skip("not a git checkout")
+  ignored = subprocess.run(["git", "-C", str(root), "check-ignore", "-q", "--no-index", path])
+  assert ignored.returncode == (1 if kept else 0), path
