@@ -131,7 +131,7 @@ def evaluate(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> Outcom
   if math.isnan(value):
     why = ("no matching run logged a rate" if entry["metric"] == "env_steps_per_s" else
            "no matching run reached the budget (unfinished, or no evaluation before it)")
-    return Outcome(section, entry, None, seeds, False, why, len(matched))
+    return Outcome(section, entry, None, seeds, False, why, runs=len(matched))
   bound = float(entry["bound"])
   passed = value >= bound if entry["direction"] == "min" else value <= bound
   return Outcome(section, entry, value, seeds, passed, runs=len(matched))
@@ -163,13 +163,14 @@ def format_table(outcomes: Sequence[Outcome]) -> str:
 
 
 def run_checks(runs: Sequence[Run], thresholds: dict[str, list[dict]],
-               section: str | None = None, benchmark: str | None = None
-               ) -> tuple[list[Outcome], list[str]]:
-  """Outcomes, and notes on sections skipped.
+               section: str | None = None, benchmark: str | None = None,
+               skip_missing: bool = False) -> tuple[list[Outcome], list[str]]:
+  """Outcomes, and notes on what was skipped.
 
   With no ``section``, a section is checked only if some run was on its kind of device, so
   one thresholds file serves both CPU CI and GPU machines. With ``benchmark``, only that
-  benchmark's entries are checked (a benchmark session checks its own bounds).
+  benchmark's entries are checked (a benchmark session checks its own bounds). With
+  ``skip_missing``, entries that no run matches are left out and named in one note.
   """
   if benchmark is not None:
     thresholds = {s: [e for e in entries if e["benchmark"] == benchmark]
@@ -183,7 +184,13 @@ def run_checks(runs: Sequence[Run], thresholds: dict[str, list[dict]],
     notes += [f"section {s}: skipped (no {s} runs)" for s in SECTIONS
               if s not in present and thresholds.get(s)]
   outcomes = [evaluate(runs, s, e) for s in sections for e in thresholds.get(s, [])]
-  return outcomes, notes
+  if not skip_missing:
+    return outcomes, notes
+  skipped = [o for o in outcomes if o.runs == 0]
+  if skipped:
+    names = sorted({f"{o.entry['task']}/{o.entry['variant']}" for o in skipped})
+    notes.append(f"skipped {len(skipped)} threshold(s) that no run matches: {', '.join(names)}")
+  return [o for o in outcomes if o.runs > 0], notes
 
 
 def check_main(argv: list[str] | None = None) -> int:
@@ -203,13 +210,8 @@ def check_main(argv: list[str] | None = None) -> int:
   except (ThresholdError, LogFormatError) as e:
     print(f"check: {e}", file=sys.stderr)
     return 2
-  outcomes, notes = run_checks(runs, thresholds, args.section, args.benchmark)
-  if args.skip_missing:
-    skipped = [o for o in outcomes if o.runs == 0]
-    outcomes = [o for o in outcomes if o.runs > 0]
-    if skipped:
-      names = sorted({f"{o.entry['task']}/{o.entry['variant']}" for o in skipped})
-      notes.append(f"skipped {len(skipped)} threshold(s) that no run matches: {', '.join(names)}")
+  outcomes, notes = run_checks(runs, thresholds, args.section, args.benchmark,
+                               args.skip_missing)
   for n in notes:
     print(n)
   if not outcomes:
