@@ -65,6 +65,15 @@ def _status_suffix(runs: Sequence[Run]) -> str:
   return " (running)" if "running" in unfinished else f" ({', '.join(unfinished)})"
 
 
+def _line(ax, x, y, **style):
+  """``ax.plot``, for a line that may have no finite point (the faint stretch when every seed
+  ran to the end): matplotlib raises at draw time on such a line with a fractional
+  ``markevery``, and with no point there is nothing to mark."""
+  if not np.isfinite(y).any():
+    style.pop("markevery", None)
+  ax.plot(x, y, **style)
+
+
 def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable, seed: int = 0):
   """Draws one task: mean over seeds, a 95 % band, and a marker where unfinished runs stop."""
   xs = [r.evals(x_key)[0] for rs in groups.values() for r in rs]
@@ -80,12 +89,12 @@ def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable, see
     # Where some seeds have stopped, the mean is over fewer of them and can jump; draw that
     # stretch faint rather than hide it (it is where unfinished runs are still going).
     full = np.where(count == len(runs), mean, np.nan)
-    ax.plot(grid, full, label=label + _status_suffix(runs), **style)
+    _line(ax, grid, full, label=label + _status_suffix(runs), **style)
     partial = np.where((count > 0) & (count < len(runs)), mean, np.nan)
     edge = np.flatnonzero(count == len(runs))
     if edge.size and edge[-1] + 1 < grid.size:
       partial[edge[-1]] = mean[edge[-1]]  # join the faint stretch onto the solid one
-    ax.plot(grid, partial, alpha=0.4, **style)
+    _line(ax, grid, partial, alpha=0.4, **style)
     ax.fill_between(grid, band_lo, band_hi, color=style["color"], alpha=0.18, linewidth=0)
     for r, (x, y) in zip(runs, curves):
       if not r.finished and x.size:

@@ -391,6 +391,10 @@ def test_look_alike_variants_get_markers_and_keep_their_style_in_every_panel(tmp
   assert per_panel[0]["d4pg_k128"] == per_panel[1]["d4pg_k128"] == ("#4b0082", "-", "^")
   other = [p[k][0] for p in per_panel for k in p if k.startswith("other")]
   assert len(other) == 2 and other[0] != other[1]
+  # Every seed ran to the end, so each faint stretch (seeds stopped) is empty: the marked
+  # ones must still draw (a fractional markevery on a line with no point raised in matplotlib).
+  png, _ = figures.save_figure(fig, tmp_path / "figs", "f")
+  assert png.stat().st_size > 0
 
 
 def test_variant_style_follows_the_papers_conventions(tmp_path):
