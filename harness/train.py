@@ -18,7 +18,7 @@ import pathlib
 import signal
 import sys
 import time
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -261,7 +261,7 @@ class _Loop:
           if evaluate_now or _crossed(iteration, per_iter, run.checkpoint_every):
             self._checkpoint(state, iteration)
           if lines:
-            progress.update(steps, _info(lines[0], rates), line=True)
+            progress.update(steps, _info(lines, rates), line=True)
           if stopping:
             raise Interrupted(
                 f"interrupted at {steps} actor steps; resume with: d4pg-bench train --resume "
@@ -478,11 +478,20 @@ def _learner_rate(state, last: float, seconds: float) -> float:
   return (_learner_steps(state) - last) / max(seconds, 1e-9)
 
 
-def _info(line: dict, rates: dict) -> str:
-  ret = line.get("eval_return_mean")
+def _info(lines: Sequence[dict], rates: dict) -> str:
+  """The progress line of one log step: the evaluation's return averaged over the program's
+  seeds (their range beside it, as one seed's return is no guide to the others'), then the
+  loop's env steps/s per seed.
+
+  >>> _info([{"eval_return_mean": 930.2}, {"eval_return_mean": 459.5}], {"env_steps_per_s": 45105})
+  'eval 694.9 (459.5-930.2)  45,105 steps/s'
+  """
+  returns = [line["eval_return_mean"] for line in lines if "eval_return_mean" in line]
   parts = [f"{rates.get('env_steps_per_s', 0):,.0f} steps/s"]
-  if ret is not None:
-    parts.insert(0, f"eval {ret:.1f}")
+  if len(returns) == 1:
+    parts.insert(0, f"eval {returns[0]:.1f}")
+  elif returns:
+    parts.insert(0, f"eval {np.mean(returns):.1f} ({min(returns):.1f}-{max(returns):.1f})")
   return "  ".join(parts)
 
 

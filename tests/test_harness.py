@@ -152,6 +152,16 @@ def test_meta_names_the_host_cpu_and_its_vector_instruction_sets():
   assert meta_lib.cpu_info("")["cpu_isa"] == []
 
 
+def test_progress_line_gives_the_mean_over_seeds_and_their_range():
+  """Three vmapped seeds at 930.2, 459.5 and 727.2 (session 38's walker_walk at 0.4 M steps,
+  whose line showed seed 0's 930.2 alone): the line shows their mean, 705.6, and range."""
+  rates = {"env_steps_per_s": 45105.4}
+  lines = [{"eval_return_mean": r} for r in (930.2, 459.5, 727.2)]
+  assert train_lib._info(lines, rates) == "eval 705.6 (459.5-930.2)  45,105 steps/s"
+  assert train_lib._info(lines[:1], rates) == "eval 930.2  45,105 steps/s"
+  assert train_lib._info([{}, {}], rates) == "45,105 steps/s"  # a log step with no evaluation
+
+
 @pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="Linux affinity masks")
 def test_meta_counts_the_cores_the_process_may_use():
   """Pinned to one core, a process records 1 (XLA sizes its thread pool by the mask, and a
