@@ -74,8 +74,10 @@ def _line(ax, x, y, **style):
   ax.plot(x, y, **style)
 
 
-def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable, seed: int = 0):
-  """Draws one task: mean over seeds, a 95 % band, and a marker where unfinished runs stop."""
+def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable,
+           legend_of: Callable[[str], str], seed: int = 0):
+  """Draws one task: mean over seeds, a 95 % band, and a marker where unfinished runs stop;
+  ``legend_of`` names each group's line in the legend."""
   xs = [r.evals(x_key)[0] for rs in groups.values() for r in rs]
   x_max = max((x.max() for x in xs if x.size), default=0.0)
   lo = min((x.min() for x in xs if x.size), default=0.0)
@@ -89,7 +91,7 @@ def _panel(ax, groups: dict[str, list[Run]], x_key: str, style_of: Callable, see
     # Where some seeds have stopped, the mean is over fewer of them and can jump; draw that
     # stretch faint rather than hide it (it is where unfinished runs are still going).
     full = np.where(count == len(runs), mean, np.nan)
-    _line(ax, grid, full, label=label + _status_suffix(runs), **style)
+    _line(ax, grid, full, label=legend_of(label), **style)
     partial = np.where((count > 0) & (count < len(runs)), mean, np.nan)
     edge = np.flatnonzero(count == len(runs))
     if edge.size and edge[-1] + 1 < grid.size:
@@ -140,12 +142,16 @@ def return_grid(runs: Sequence[Run], x_key: str, title: str, group_key: str = "v
   fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.2 * rows + 0.8), squeeze=False)
   label_of = label_of or (lambda r: str(getattr(r, group_key)))
   styles = _styles(runs, label_of, style_of or variant_style)
+  # The legend is the figure's: a label's status is over all its runs (the dots mark which
+  # stopped), so that one stopped in one panel and finished in another is one entry, not two.
+  by_label = {label: [r for r in runs if label_of(r) == label] for label in styles}
+  legend = {label: label + _status_suffix(rs) for label, rs in by_label.items()}
   handles = {}
   for ax, ((task,), task_runs) in zip(axes.flat, by_task.items()):
     groups: dict[str, list[Run]] = {}
     for r in sorted(task_runs, key=lambda r: (label_of(r), str(r.seed))):
       groups.setdefault(label_of(r), []).append(r)
-    _panel(ax, groups, x_key, lambda r, i: styles[label_of(r)], seed=seed)
+    _panel(ax, groups, x_key, lambda r, i: styles[label_of(r)], legend.get, seed=seed)
     ax.set_title(task)
     for h, lab in zip(*ax.get_legend_handles_labels()):
       handles.setdefault(lab, h)

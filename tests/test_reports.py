@@ -353,6 +353,15 @@ def test_figure_marks_unfinished_runs(tmp_path):
   assert png.stat().st_size > 0 and svg.stat().st_size > 0
 
 
+def test_figure_legend_has_one_entry_per_variant_whatever_its_status_per_task(tmp_path):
+  """A variant finished on one task and interrupted on another (session 38's campaign): one
+  legend entry, named by its unfinished run, not one per panel."""
+  make_run(tmp_path, "a", task="cheetah_run")
+  make_run(tmp_path, "b", task="walker_walk", status="interrupted")
+  fig = figures.return_grid(load_runs([tmp_path]), "actor_steps", "t")
+  assert [t.get_text() for t in fig.legends[0].get_texts()] == ["d4pg (interrupted)"]
+
+
 def test_critic_comparison_tells_every_variant_apart_and_keeps_its_legend_inside(tmp_path):
   """Two variants per critic on one task: four distinct (colour, dashes), one colour per
   critic, the headline d4pg solid; the long labels' legend lies within the 4-inch figure."""
