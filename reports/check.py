@@ -188,7 +188,7 @@ def run_checks(runs: Sequence[Run], thresholds: dict[str, list[dict]],
     return outcomes, notes
   skipped = [o for o in outcomes if o.runs == 0]
   if skipped:
-    names = sorted({f"{o.entry['task']}/{o.entry['variant']}" for o in skipped})
+    names = [f"{o.entry['task']}/{o.entry['variant']} {_describe(o.entry)}" for o in skipped]
     notes.append(f"skipped {len(skipped)} threshold(s) that no run matches: {', '.join(names)}")
   return [o for o in outcomes if o.runs > 0], notes
 

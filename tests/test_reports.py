@@ -488,7 +488,8 @@ def test_check_skip_missing_checks_what_ran(runs_root, tmp_path, capsys):
   capsys.readouterr()
   assert check.check_main([str(runs_root), "--thresholds", part, "--skip-missing"]) == 0
   out = capsys.readouterr().out
-  assert "skipped 1 threshold(s) that no run matches: cartpole_swingup/nope" in out
+  assert ("skipped 1 threshold(s) that no run matches: "
+          "cartpole_swingup/nope eval_return_at(actor_steps=100000)") in out
   assert "PASS" in out and "MISSING" not in out
   bad = write_thresholds(tmp_path / "bad.toml", _ENTRY.format(bound=550) + "\n" + gone)
   assert check.check_main([str(runs_root), "--thresholds", bad, "--skip-missing"]) == 1
