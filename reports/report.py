@@ -133,19 +133,23 @@ def return_at_time_table(runs: Sequence[Run], seed: int = 0) -> Table:
 def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Table:
   """Wall-clock and actor steps until the mean-over-seeds curve first reaches the threshold.
 
-  "seeds reached" counts the runs that reached it on their own, to show the spread the
-  mean hides.
+  "eval before s" is the curve's evaluation before that one: the curve crossed in between,
+  so a ratio of two times is only as sharp as their grids. "seeds reached" counts the runs
+  that reached it on their own, to show the spread the mean hides.
   """
-  header = ["task", "variant", "threshold", "wall-clock s", "actor steps", "seeds reached"]
+  header = ["task", "variant", "threshold", "wall-clock s", "eval before s", "actor steps",
+            "seeds reached"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     if task not in thresholds:
       continue
     thr = float(thresholds[task])
-    t = stats.first_crossing(*mean_curve(rs, "wall_clock_s"), thr)
+    wall = mean_curve(rs, "wall_clock_s")
+    t, before = stats.first_crossing(*wall, thr), stats.point_before_crossing(*wall, thr)
     s = stats.first_crossing(*mean_curve(rs, "actor_steps"), thr)
     reached = sum(math.isfinite(stats.first_crossing(*r.evals(), thr)) for r in rs)
-    rows.append([task, variant, _num(thr, 0), _num(t), _num(s, 0), f"{reached}/{len(rs)}"])
+    rows.append([task, variant, _num(thr, 0), _num(t), _num(before), _num(s, 0),
+                 f"{reached}/{len(rs)}"])
   return header, rows
 
 

@@ -223,3 +223,15 @@ def first_crossing(x, y, threshold: float) -> float:
   x, y = np.asarray(x, float), np.asarray(y, float)
   hit = np.flatnonzero(y >= threshold)  # NaN compares False, so gaps never count as reached
   return float(x[hit[0]]) if hit.size else float("nan")
+
+
+def point_before_crossing(x, y, threshold: float) -> float:
+  """The ``x`` of the point before ``first_crossing``: the curve crossed somewhere after it,
+  which says how coarse the evaluation grid leaves the crossing. NaN if there is none.
+
+  >>> point_before_crossing([0, 10, 20], [5, 50, 90], 80)
+  10.0
+  """
+  x, y = np.asarray(x, float), np.asarray(y, float)
+  hit = np.flatnonzero(y >= threshold)
+  return float(x[hit[0] - 1]) if hit.size and hit[0] > 0 else float("nan")

@@ -237,10 +237,17 @@ def test_threshold_table(runs_root):
   runs = load_runs([runs_root])
   _, rows = report.threshold_table(runs, report.DEFAULT_THRESHOLDS)
   d4pg = next(r for r in rows if r[:2] == ["cartpole_swingup", "d4pg"])
-  # Mean curve: 100, 500, 800 at 10, 20, 30 s -> reaches 800 at 30 s; seeds 1 and 2 reach it.
-  assert d4pg[3:] == ["30.0", "150000", "2/3"]
+  # Mean curve: 100, 500, 800 at 10, 20, 30 s -> reaches 800 at 30 s, crossing after the
+  # evaluation at 20 s; seeds 1 and 2 reach it.
+  assert d4pg[3:] == ["30.0", "20.0", "150000", "2/3"]
   walker = next(r for r in rows if r[0] == "walker_walk")
-  assert walker[3:] == ["20.0", "100000", "3/3"]
+  assert walker[3:] == ["20.0", "10.0", "100000", "3/3"]
+
+
+def test_point_before_crossing():
+  assert stats.point_before_crossing([0, 10, 20, 30], [5, 50, 90, 70], 80) == 10.0
+  assert np.isnan(stats.point_before_crossing([10, 20], [90, 95], 80))  # at the first point
+  assert np.isnan(stats.point_before_crossing([10, 20], [50, 60], 80))  # never
 
 
 def test_throughput_table_compile_columns(tmp_path):
