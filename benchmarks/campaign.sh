@@ -50,6 +50,8 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
 }
 # The variant d4pg_b4096_lr3e-4 of sweeps/suite.toml, as overrides (also for D3PG and ablations).
 B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
+# ... and its sibling d4pg_b4096_lr1e-3 (session 38).
+B4096_LR1E3=(--batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3)
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S (SEED=S for another seed than 0; BACKEND=warp)
   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
@@ -380,26 +382,22 @@ case $part in
   # larger step), and replay ratio 64 (each env step replayed twice as often: fewer env steps
   # to 900 at half the env steps/s). Env steps to 900 compare across cards; seconds only with
   # s34f's run on the same warm machine. ~480 s.
-  s37a) EVAL_EVERY=400000 train d4pg walker_walk 1.0 240 d4pg_b4096_lr1e-3 --batch-size 4096 \
-          --actor-lr 1e-3 --critic-lr 1e-3
+  s37a) EVAL_EVERY=400000 train d4pg walker_walk 1.0 240 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
         EVAL_EVERY=400000 train d4pg walker_walk 1.0 240 d4pg_b4096_lr3e-4_rr64 "${B4096[@]}" \
           --replay-ratio 64 ;;
   # s38a-s38c: session 38's Adam 1e-3 at batch 4096 (sweeps/suite.toml's d4pg_b4096_lr1e-3;
   # 900 on walker_walk at 0.47x Brax SAC's time on one H100) beside the anchor it has to beat,
   # in one call each. A machine's first compile took 117-145 s there (54-79 s warm), so the
   # limits allow for it. s38a: cheetah_run against Brax SAC (1.5x SAC's time at 3e-4, s34).
-  s38a) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3 --batch-size 4096 \
-          --actor-lr 1e-3 --critic-lr 1e-3
+  s38a) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
         anchor sac cheetah_run 1.0 230 ;;
   # s38b: walker_walk's ratio to SAC, settled: s38's grids left it between 0.24x and 0.92x.
   # D4PG evaluated every 100 k steps for half a minute (it was at 960 by 17.6 s), and Brax
   # SAC's seed 1 (seed 0 reached 900 at 37.6 s).
-  s38b) EVAL_EVERY=100000 train d4pg walker_walk 0.5 250 d4pg_b4096_lr1e-3 --batch-size 4096 \
-          --actor-lr 1e-3 --critic-lr 1e-3
+  s38b) EVAL_EVERY=100000 train d4pg walker_walk 0.5 250 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
         SEED=1 anchor sac walker_walk 0.75 230 ;;
   # s38c: cartpole_swingup against Brax PPO, where D4PG at 3e-4 took 3x its time (s4).
-  s38c) EVAL_EVERY=400000 train d4pg cartpole_swingup 1.0 250 d4pg_b4096_lr1e-3 \
-          --batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3
+  s38c) EVAL_EVERY=400000 train d4pg cartpole_swingup 1.0 250 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
         anchor ppo cartpole_swingup 1.0 200 ;;
   *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s7s, s9s)"; exit 2 ;;
 esac

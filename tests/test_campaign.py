@@ -104,3 +104,31 @@ def test_git_keeps_the_run_logs_of_a_results_folder(path, kept):
     pytest.skip("not a git checkout")
   ignored = subprocess.run(["git", "-C", str(root), "check-ignore", "-q", "--no-index", path])
   assert ignored.returncode == (1 if kept else 0), path
+
+
+SUITE = "sweeps/suite.toml"
+
+
+def _suite_variants() -> set[str]:
+  import tomllib
+  with open(CAMPAIGN.parent.parent / SUITE, "rb") as f:
+    return {v["name"] for v in tomllib.load(f)["variant"]}
+
+
+@pytest.mark.parametrize("part", PARTS)
+def test_a_run_named_after_a_suite_variant_trains_that_variant(part, tmp_path, monkeypatch):
+  """thresholds.toml's GPU bounds key runs by the suite's variant names, and a campaign run
+  spells its variant out as flags (``B4096``): a run under a suite variant's name must train
+  that variant's config, or ``check`` would hold the wrong program to its bounds."""
+  monkeypatch.chdir(CAMPAIGN.parent.parent)
+  variants = _suite_variants()
+  for _, command in _commands(part, tmp_path):
+    args = command[3:]
+    if command[2] != "harness.cli" or "--name" not in args:
+      continue
+    name, task = args[args.index("--name") + 1], args[args.index("--task") + 1]
+    if name not in variants:
+      continue
+    ran = cli.parse_train(args[1:])  # args[0] is the subcommand, "train"
+    spec = cli.parse_train(["--variant", f"{SUITE}:{name}", "--task", task])
+    assert ran.algo_config == spec.algo_config, (part, name)
