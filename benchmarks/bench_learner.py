@@ -200,9 +200,7 @@ def _count_search(weights, cdf, target):
   """The inverse-CDF search before session 36: the count of cdf <= target, clamped to the last
   positive weight. It can return a zero-weight item where the scan's rounding steps across
   one (``replay._first_above``), so it lives here only, as the baseline of its cost."""
-  idx = jnp.sum(cdf <= target, axis=-1)
-  last = weights.shape[-1] - 1 - jnp.argmax(weights[..., ::-1] > 0, axis=-1)
-  return jnp.minimum(idx, last)
+  return jnp.minimum(jnp.sum(cdf <= target, axis=-1), replay_lib._last_positive(weights))
 
 
 def _with_search(search, draw):

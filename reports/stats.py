@@ -220,9 +220,8 @@ def curve_band(ys: np.ndarray, n_boot: int = 1000, ci: float = CI, seed: int = 0
 
 def first_crossing(x, y, threshold: float) -> float:
   """The first ``x`` at which ``y >= threshold``; NaN if it never gets there."""
-  x, y = np.asarray(x, float), np.asarray(y, float)
-  hit = np.flatnonzero(y >= threshold)  # NaN compares False, so gaps never count as reached
-  return float(x[hit[0]]) if hit.size else float("nan")
+  i = _first_hit(y, threshold)
+  return float(np.asarray(x, float)[i]) if i is not None else float("nan")
 
 
 def point_before_crossing(x, y, threshold: float) -> float:
@@ -232,6 +231,11 @@ def point_before_crossing(x, y, threshold: float) -> float:
   >>> point_before_crossing([0, 10, 20], [5, 50, 90], 80)
   10.0
   """
-  x, y = np.asarray(x, float), np.asarray(y, float)
-  hit = np.flatnonzero(y >= threshold)
-  return float(x[hit[0] - 1]) if hit.size and hit[0] > 0 else float("nan")
+  i = _first_hit(y, threshold)
+  return float(np.asarray(x, float)[i - 1]) if i else float("nan")
+
+
+def _first_hit(y, threshold: float) -> int | None:
+  """The first index with ``y >= threshold``, or None."""
+  hit = np.flatnonzero(np.asarray(y, float) >= threshold)  # NaN never counts as reached
+  return int(hit[0]) if hit.size else None

@@ -60,14 +60,26 @@ def _commands(part: str, tmp_path: pathlib.Path) -> list[tuple[float, list[str]]
   return [(float(f[0]), f[1:]) for f in fields]
 
 
+@pytest.fixture(scope="module")
+def commands_of(tmp_path_factory):
+  """``_commands`` of a part, run once per module for the tests that read them."""
+  cache: dict[str, list[tuple[float, list[str]]]] = {}
+
+  def get(part: str) -> list[tuple[float, list[str]]]:
+    if part not in cache:
+      cache[part] = _commands(part, tmp_path_factory.mktemp(f"campaign-{part}"))
+    return cache[part]
+  return get
+
+
 def test_every_part_is_found():
   assert {"1", "s3", "s11", "s12", "s23", "s24"} <= set(PARTS)
   assert len(PARTS) == len(set(PARTS))
 
 
 @pytest.mark.parametrize("part", PARTS)
-def test_every_command_of_the_part_parses(part, tmp_path, monkeypatch):
-  timed = _commands(part, tmp_path)
+def test_every_command_of_the_part_parses(part, commands_of, monkeypatch):
+  timed = commands_of(part)
   assert timed, f"part {part} runs nothing"
   # The call's cut, not a command's own limit, would end a part whose limits add up to more
   # than the call leaves them: its last command would lose its results with its log.
@@ -116,13 +128,13 @@ def _suite_variants() -> set[str]:
 
 
 @pytest.mark.parametrize("part", PARTS)
-def test_a_run_named_after_a_suite_variant_trains_that_variant(part, tmp_path, monkeypatch):
+def test_a_run_named_after_a_suite_variant_trains_that_variant(part, commands_of, monkeypatch):
   """thresholds.toml's GPU bounds key runs by the suite's variant names, and a campaign run
   spells its variant out as flags (``B4096``): a run under a suite variant's name must train
   that variant's config, or ``check`` would hold the wrong program to its bounds."""
   monkeypatch.chdir(CAMPAIGN.parent.parent)
   variants = _suite_variants()
-  for _, command in _commands(part, tmp_path):
+  for _, command in commands_of(part):
     args = command[3:]
     if command[2] != "harness.cli" or "--name" not in args:
       continue

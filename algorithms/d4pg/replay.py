@@ -222,8 +222,12 @@ def _first_above(weights: jax.Array, cdf: jax.Array, target: jax.Array) -> jax.A
   after the first wrap at 1 M (benchmarks/results/2026-12-22-cpu-s36/).
   """
   hit = (cdf > target) & (weights > 0)
-  last = weights.shape[-1] - 1 - jnp.argmax(weights[..., ::-1] > 0, axis=-1)
-  return jnp.where(hit.any(axis=-1), jnp.argmax(hit, axis=-1), last)
+  return jnp.where(hit.any(axis=-1), jnp.argmax(hit, axis=-1), _last_positive(weights))
+
+
+def _last_positive(weights: jax.Array) -> jax.Array:
+  """The index of the last positive weight along the last axis."""
+  return weights.shape[-1] - 1 - jnp.argmax(weights[..., ::-1] > 0, axis=-1)
 
 
 def _sample_uniform(replay: Replay, key: jax.Array, batch_size: int,
