@@ -52,9 +52,12 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
 B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
 # ... and its sibling d4pg_b4096_lr1e-3 (session 38).
 B4096_LR1E3=(--batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3)
-anchor() {  # anchor ALGO TASK MINUTES LIMIT_S (SEED=S for another seed than 0; BACKEND=warp)
+# SEED=S for another seed than 0, BACKEND=warp, NUM_EVALS=N for a finer evaluation grid than
+# the 20 over Brax's step budget that --minutes gives (evaluation is outside the clock).
+anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
+    ${NUM_EVALS:+--num-evals "$NUM_EVALS"} \
     > "$out/brax_$1_$2_seed${SEED:-0}.log" 2>&1
   pack
 }
@@ -399,7 +402,16 @@ case $part in
   # s38c: cartpole_swingup against Brax PPO, where D4PG at 3e-4 took 3x its time (s4).
   s38c) EVAL_EVERY=400000 train d4pg cartpole_swingup 1.0 250 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
         anchor ppo cartpole_swingup 1.0 200 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s7s, s9s)"; exit 2 ;;
+  # s39a, s39b: Brax SAC on a grid fine enough to compare with D4PG's crossings (session 39,
+  # H100: D4PG at Adam 1e-3 reached 600 on cheetah_run at 32.8 s and 900 on walker_walk at
+  # 20.3 s; SAC's 20-evaluation grids put its crossings only within 0.53-1.06 M and 0.27-0.53 M
+  # env steps). 80 evaluations make them 4x finer. s39a: cheetah_run, whose SAC run died in
+  # its compile at s38a's 230 s on a fresh machine, so alone and with room (~420 s).
+  s39a) NUM_EVALS=80 anchor sac cheetah_run 1.0 420 ;;
+  # s39b: walker_walk's two SAC seeds on that grid (~460 s).
+  s39b) NUM_EVALS=80 anchor sac walker_walk 0.75 230
+        SEED=1 NUM_EVALS=80 anchor sac walker_walk 0.75 230 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a, s39b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

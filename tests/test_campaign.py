@@ -144,3 +144,13 @@ def test_a_run_named_after_a_suite_variant_trains_that_variant(part, commands_of
     ran = cli.parse_train(args[1:])  # args[0] is the subcommand, "train"
     spec = cli.parse_train(["--variant", f"{SUITE}:{name}", "--task", task])
     assert ran.algo_config == spec.algo_config, (part, name)
+
+
+def test_num_evals_reaches_the_anchor_only_where_set(commands_of):
+  """``NUM_EVALS`` refines a Brax anchor's evaluation grid (s39b: two seeds of 80); an anchor
+  without it keeps anchor_brax's default of 20 under ``--minutes``."""
+  fine = [c for _, c in commands_of("s39b")]
+  assert [(c[c.index("--seed") + 1], c[c.index("--num-evals") + 1]) for c in fine] == \
+      [("0", "80"), ("1", "80")]
+  default = [c for _, c in commands_of("s36a") if c[2] == "benchmarks.anchor_brax"]
+  assert len(default) == 1 and "--num-evals" not in default[0]
