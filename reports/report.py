@@ -30,6 +30,11 @@ DEFAULT_THRESHOLDS: dict[str, float] = {
     "cheetah_run": 600.0,
 }
 BASELINE_VARIANT = "d4pg"
+ANCHOR_PREFIX = "brax_"
+"""The variant names of Brax's anchors (``benchmarks/anchor_brax.py``)."""
+TARGET_RATIO = 0.5
+"""Issue 7's target: D4PG reaches each threshold in at most this share of an anchor's
+wall-clock on the same card."""
 
 Table = tuple[list[str], list[list[str]]]
 
@@ -55,6 +60,10 @@ def _mean_of(values) -> float:
   v = np.asarray([x for x in values if x is not None], float)
   v = v[np.isfinite(v)]
   return float(v.mean()) if v.size else float("nan")
+
+
+def _bound(x: float) -> str:
+  return "inf" if x == math.inf else _num(x, 2)
 
 
 def _distinct(values) -> str:
@@ -150,6 +159,44 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
     reached = sum(math.isfinite(stats.first_crossing(*r.evals(), thr)) for r in rs)
     rows.append([task, variant, _num(thr, 0), _num(t), _num(before), _num(s, 0),
                  f"{reached}/{len(rs)}"])
+  return header, rows
+
+
+def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
+                       target: float = TARGET_RATIO) -> Table:
+  """Each variant's wall-clock to the threshold over each Brax anchor's on the same task and
+  device, with the range that the two evaluation grids leave the ratio (``stats.ratio_range``
+  of their mean curves' ``crossing_interval``; a curve that never got there crossed after its
+  last evaluation, if at all). "target" is "met" where the whole range is at most ``target``,
+  "missed" where it is all at or above, and "open" where the grids allow both: a ratio of
+  times is claimed only as far as the evaluations bound it. Across devices a ratio says
+  little (machines differ by 10-30 %), so only runs on one device are paired; a pair that
+  bounds nothing (0 to inf) is left out. Where seeds' grids differ (Brax's, one process per
+  seed), the mean curve interpolates between their evaluations (``mean_curve``), and so do
+  these bounds.
+  """
+  header = ["task", "variant", "anchor", "device", "wall-clock s", "anchor s", "ratio",
+            "range", f"<= {target:g}x"]
+  groups = group_by(runs, "task", "variant")
+  rows = []
+  for (task, variant), rs in groups.items():
+    if task not in thresholds or variant.startswith(ANCHOR_PREFIX):
+      continue
+    thr, device = float(thresholds[task]), _distinct(r.hardware for r in rs)
+    ours = stats.crossing_interval(*mean_curve(rs, "wall_clock_s"), thr)
+    for (anchor_task, anchor), anchor_runs in groups.items():
+      if (anchor_task != task or not anchor.startswith(ANCHOR_PREFIX)
+          or _distinct(r.hardware for r in anchor_runs) != device):
+        continue
+      theirs = stats.crossing_interval(*mean_curve(anchor_runs, "wall_clock_s"), thr)
+      lo, hi = stats.ratio_range(ours, theirs)
+      if lo == 0 and hi == math.inf:
+        continue  # neither bounds the other (an anchor cut off before it trained, say)
+      verdict = "met" if hi <= target else "missed" if lo >= target else "open"
+      both = math.isfinite(ours[1]) and math.isfinite(theirs[1])
+      rows.append([task, variant, anchor, device, _num(ours[1]), _num(theirs[1]),
+                   _num(ours[1] / theirs[1] if both else math.nan, 2),
+                   f"{_bound(lo)}-{_bound(hi)}", verdict])
   return header, rows
 
 
@@ -277,6 +324,8 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
       ("Return at fixed wall-clock (mean over seeds, 95 % bootstrap CI)",
        return_at_time_table(runs, seed)),
       ("Time to reach return threshold (mean-over-seeds curve)", threshold_table(runs, thr)),
+      (f"Time to threshold over the Brax anchors' (same device; target <= {TARGET_RATIO:g}x)",
+       anchor_ratio_table(runs, thr)),
       ("Throughput", throughput_table(runs)),
       ("Aggregates over tasks (normalised final scores)", aggregate_table(scores, seed)),
       # A policy's return can swing by hundreds from one snapshot to the next (benchmarks/

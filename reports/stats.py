@@ -12,6 +12,7 @@ rliable is archived, so the few estimators the reports need live here. Conventio
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Mapping
 
 import numpy as np
@@ -233,6 +234,36 @@ def point_before_crossing(x, y, threshold: float) -> float:
   """
   i = _first_hit(y, threshold)
   return float(np.asarray(x, float)[i - 1]) if i else float("nan")
+
+
+def crossing_interval(x, y, threshold: float) -> tuple[float, float]:
+  """Where a curve sampled at ``x >= 0`` first reached ``threshold``: somewhere in
+  ``(lo, hi]``, ``hi`` its first point at or above it and ``lo`` the point before (0 where
+  that is the first point); never reached, after its last point, ``(x[-1], inf)``.
+
+  >>> crossing_interval([0, 10, 20], [5, 50, 90], 80)
+  (10.0, 20.0)
+  """
+  x = np.asarray(x, float)
+  i = _first_hit(y, threshold)
+  if i is None:
+    return (float(x[-1]) if x.size else 0.0), math.inf
+  return (float(x[i - 1]) if i else 0.0), float(x[i])
+
+
+def ratio_range(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+  """The range of ``t_a / t_b`` over crossings ``t_a`` in ``a = (lo, hi]`` and ``t_b`` in
+  ``b`` (``crossing_interval``'s): ``(a_lo / b_hi, a_hi / b_lo)``, where x / inf is 0 and
+  x / 0 is inf. A ratio of two crossing times is only as sharp as this.
+
+  >>> [round(r, 3) for r in ratio_range((18.1, 20.3), (18.5, 36.4))]  # s39: D4PG / SAC seed 1
+  [0.497, 1.097]
+  """
+  def div(p: float, q: float) -> float:
+    if q == math.inf:
+      return 0.0 if p < math.inf else math.nan
+    return p / q if q > 0 else (math.inf if p > 0 else math.nan)
+  return div(a[0], b[1]), div(a[1], b[0])
 
 
 def _first_hit(y, threshold: float) -> int | None:

@@ -250,6 +250,47 @@ def test_point_before_crossing():
   assert np.isnan(stats.point_before_crossing([10, 20], [50, 60], 80))  # never
 
 
+def test_crossing_interval_and_ratio_range_by_hand():
+  assert stats.crossing_interval([10, 20, 30], [100, 500, 800], 800) == (20.0, 30.0)
+  assert stats.crossing_interval([10, 20], [900, 950], 800) == (0.0, 10.0)  # at the first
+  assert stats.crossing_interval([10, 20], [100, 200], 800) == (20.0, np.inf)  # after the last
+  assert stats.ratio_range((12.0, 24.0), (20.0, 30.0)) == (0.4, 1.2)
+  assert stats.ratio_range((0.0, 10.0), (30.0, np.inf)) == (0.0, 10.0 / 30.0)
+  assert stats.ratio_range((20.0, np.inf), (20.0, 30.0)) == (20.0 / 30.0, np.inf)
+  lo, hi = stats.ratio_range((20.0, np.inf), (30.0, np.inf))  # neither reached
+  assert lo == 0.0 and hi == np.inf
+
+
+def test_anchor_ratio_table_claims_only_what_the_grids_bound(tmp_path):
+  """Brax SAC crossed 800 in (20, 30] s. A variant's ratio to it is "met" only where its whole
+  range is at most 0.5x, "missed" where all of it is at or above, else "open"; a variant on
+  another device is not paired, and an anchor that never got there still bounds the ratio."""
+  make_run(tmp_path, "sac", variant="brax_sac", algo="sac")
+  make_run(tmp_path, "fast", variant="fast", returns=(900.0,))  # (0, 10]: 0-0.5x
+  make_run(tmp_path, "mid", variant="mid", returns=(100.0, 850.0), secs_per_eval=12.0)
+  make_run(tmp_path, "slow", variant="slow", returns=(100.0, 200.0, 300.0, 850.0),
+           secs_per_eval=20.0)  # (60, 80]: 2-4x
+  make_run(tmp_path, "never", variant="never", returns=(100.0, 200.0))  # after 20 s
+  make_run(tmp_path, "gpu", variant="gpu", returns=(900.0,), device="NVIDIA H100")
+  make_run(tmp_path, "ppo", task="walker_walk", variant="brax_ppo", algo="ppo",
+           returns=(100.0, 200.0, 300.0))  # never 900: after 30 s
+  make_run(tmp_path, "walker", task="walker_walk", variant="d4pg", returns=(950.0,))
+  header, rows = report.anchor_ratio_table(load_runs([tmp_path]), report.DEFAULT_THRESHOLDS)
+  got = {(r[0], r[1]): dict(zip(header, r)) for r in rows}
+  assert sorted(got) == [("cartpole_swingup", v) for v in ("fast", "mid", "never", "slow")] + \
+      [("walker_walk", "d4pg")]
+  cols = ("wall-clock s", "anchor s", "ratio", "range", "<= 0.5x")
+  expected = {"fast": ("10.0", "30.0", "0.33", "0.00-0.50", "met"),
+              "mid": ("24.0", "30.0", "0.80", "0.40-1.20", "open"),
+              "slow": ("80.0", "30.0", "2.67", "2.00-4.00", "missed"),
+              "never": ("–", "30.0", "–", "0.67-inf", "missed")}
+  for variant, values in expected.items():
+    assert tuple(got["cartpole_swingup", variant][c] for c in cols) == values, variant
+  assert tuple(got["walker_walk", "d4pg"][c] for c in cols) == \
+      ("10.0", "–", "–", "0.00-0.33", "met")
+  assert {r["anchor"] for r in got.values()} == {"brax_sac", "brax_ppo"}
+
+
 def test_throughput_table_compile_columns(tmp_path):
   """Compile time in all, and the training iteration's, averaged over seeds; a log older than
   ``compile_step_s`` shows "–" for it."""
