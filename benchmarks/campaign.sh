@@ -411,7 +411,16 @@ case $part in
   # s39b: walker_walk's two SAC seeds on that grid (~460 s).
   s39b) NUM_EVALS=80 anchor sac walker_walk 0.75 230
         SEED=1 NUM_EVALS=80 anchor sac walker_walk 0.75 230 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a, s39b, s7s, s9s)"; exit 2 ;;
+  # s39c: cartpole_swingup at a lower replay ratio. At Adam 1e-3 D4PG reached 800 at 27.8 s,
+  # 1.16x Brax PPO's 24.0 s (s38c, H100), in 2.0 M env steps at 72 k/s, learner-bound (8
+  # updates of 4 096 per iteration of 1 024 env steps). Replay ratio 8 (2 updates) and 16 (4)
+  # run ~4x and ~2x the env steps/s; if they need less than that many more env steps, they
+  # reach 800 sooner. Grids of ~4-6 s at those rates (~460 s).
+  s39c) EVAL_EVERY=1000000 train d4pg cartpole_swingup 1.0 250 d4pg_b4096_lr1e-3_rr8 \
+          "${B4096_LR1E3[@]}" --replay-ratio 8
+        EVAL_EVERY=800000 train d4pg cartpole_swingup 1.0 210 d4pg_b4096_lr1e-3_rr16 \
+          "${B4096_LR1E3[@]}" --replay-ratio 16 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
