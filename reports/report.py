@@ -164,16 +164,15 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
 
 def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
                        target: float = TARGET_RATIO) -> Table:
-  """Each variant's wall-clock to the threshold over each Brax anchor's on the same task and
-  device, with the range that the two evaluation grids leave the ratio (``stats.ratio_range``
-  of their mean curves' ``crossing_interval``; a curve that never got there crossed after its
-  last evaluation, if at all). "target" is "met" where the whole range is at most ``target``,
-  "missed" where it is all at or above, and "open" where the grids allow both: a ratio of
-  times is claimed only as far as the evaluations bound it. Across devices a ratio says
-  little (machines differ by 10-30 %), so only runs on one device are paired; a pair that
-  bounds nothing (0 to inf) is left out. Where seeds' grids differ (Brax's, one process per
-  seed), the mean curve interpolates between their evaluations (``mean_curve``), and so do
-  these bounds.
+  """Each variant's wall-clock to the threshold over each Brax anchor's on the same task and device,
+  with the range that the two evaluation grids leave the ratio (``stats.ratio_range`` of their mean
+  curves' ``crossing_interval``; a curve that never got there crossed after its last evaluation, if
+  at all). The last column is "met" where the whole range is at most ``target``, "missed" where it
+  is all at or above, and "open" where the grids allow both: a ratio of times is claimed only as far
+  as the evaluations bound it. Across devices a ratio says little (machines differ by 10-30 %), so
+  only runs on one device are paired; a pair that bounds nothing (0 to inf) is left out. Where
+  seeds' grids differ (Brax's, one process per seed), the mean curve interpolates between their
+  evaluations (``mean_curve``), and so do these bounds.
   """
   header = ["task", "variant", "anchor", "device", "wall-clock s", "anchor s", "ratio",
             "range", f"<= {target:g}x"]
