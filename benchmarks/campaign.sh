@@ -420,7 +420,20 @@ case $part in
           "${B4096_LR1E3[@]}" --replay-ratio 8
         EVAL_EVERY=800000 train d4pg cartpole_swingup 1.0 210 d4pg_b4096_lr1e-3_rr16 \
           "${B4096_LR1E3[@]}" --replay-ratio 16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39c, s7s, s9s)"; exit 2 ;;
+  # s39d: the paper's canonical DDPG (suite variant ddpg: one actor, N = 1, uniform replay, a
+  # scalar critic, one update of 256 per env step), which issue 7's grid names and no GPU has
+  # run: one minute each on walker_walk and cartpole_swingup, beside D4PG's runs of s38-s39.
+  # At ~2 k env steps/s it sees ~0.1 M steps a minute, so it is evaluated every 20 k (~440 s).
+  s39d) EVAL_EVERY=20000 train ddpg walker_walk 1.0 230
+        EVAL_EVERY=20000 train ddpg cartpole_swingup 1.0 210 ;;
+  # s39e, s39f: D3PG's ablations (N = 1, uniform replay), which issue 7 asks on two tasks
+  # beside D4PG's (s36 on walker_walk, s38-s39 on cheetah_run), at d3pg_b4096_lr3e-4's
+  # settings; its base runs are s36's and s39's (~440 s each).
+  s39e|s39f) task=$([ "$part" = s39e ] && echo walker_walk || echo cheetah_run)
+        EVAL_EVERY=400000 train d3pg "$task" 1.0 230 d3pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1
+        EVAL_EVERY=400000 train d3pg "$task" 1.0 210 d3pg_b4096_lr3e-4_uniform "${B4096[@]}" \
+          --no-prioritized ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
