@@ -176,18 +176,18 @@ def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
   """
   header = ["task", "variant", "anchor", "device", "wall-clock s", "anchor s", "ratio",
             "range", f"<= {target:g}x"]
-  groups = group_by(runs, "task", "variant")
+  # (task, variant) -> (device, crossing interval), each mean curve computed once
+  cells = {(task, variant): (_distinct(r.hardware for r in rs), stats.crossing_interval(
+               *mean_curve(rs, "wall_clock_s"), float(thresholds[task])))
+           for (task, variant), rs in group_by(runs, "task", "variant").items()
+           if task in thresholds}
   rows = []
-  for (task, variant), rs in groups.items():
-    if task not in thresholds or variant.startswith(ANCHOR_PREFIX):
+  for (task, variant), (device, ours) in cells.items():
+    if variant.startswith(ANCHOR_PREFIX):
       continue
-    thr, device = float(thresholds[task]), _distinct(r.hardware for r in rs)
-    ours = stats.crossing_interval(*mean_curve(rs, "wall_clock_s"), thr)
-    for (anchor_task, anchor), anchor_runs in groups.items():
-      if (anchor_task != task or not anchor.startswith(ANCHOR_PREFIX)
-          or _distinct(r.hardware for r in anchor_runs) != device):
+    for (anchor_task, anchor), (anchor_device, theirs) in cells.items():
+      if anchor_task != task or not anchor.startswith(ANCHOR_PREFIX) or anchor_device != device:
         continue
-      theirs = stats.crossing_interval(*mean_curve(anchor_runs, "wall_clock_s"), thr)
       lo, hi = stats.ratio_range(ours, theirs)
       if lo == 0 and hi == math.inf:
         continue  # neither bounds the other (an anchor cut off before it trained, say)
