@@ -433,7 +433,16 @@ case $part in
         EVAL_EVERY=400000 train d3pg "$task" 1.0 230 d3pg_b4096_lr3e-4_n1 "${B4096[@]}" --n-step 1
         EVAL_EVERY=400000 train d3pg "$task" 1.0 210 d3pg_b4096_lr3e-4_uniform "${B4096[@]}" \
           --no-prioritized ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s7s, s9s)"; exit 2 ;;
+  # s40a, s40b: finger_turn_hard and acrobot_swingup, two of issue 7's tasks that no GPU has
+  # run, at d4pg_b4096_lr1e-3 (the setting that reached walker_walk's, cheetah_run's and
+  # cartpole_swingup's thresholds soonest, s38-s39) against Brax PPO, a minute each. s40a is a
+  # fresh machine's first call: D4PG's first compile there took 162 s (s39), so its first
+  # limit allows for it. Episodes are 1 000 steps: an evaluation every 300 k (~10 a run).
+  s40a) EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 300 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
+        EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}" ;;
+  s40b) anchor ppo finger_turn_hard 1.0 220
+        anchor ppo acrobot_swingup 1.0 220 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a, s40b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
