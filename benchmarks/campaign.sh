@@ -442,7 +442,11 @@ case $part in
         EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}" ;;
   s40b) anchor ppo finger_turn_hard 1.0 220
         anchor ppo acrobot_swingup 1.0 220 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a, s40b, s7s, s9s)"; exit 2 ;;
+  # s40c: walker_walk's SAC seed 0 on an 80-evaluation grid, for a session's last ~300 s: on
+  # an H200 beside s40's D4PG and SAC seed 1 (s38b there: 0.26-0.47x, one SAC seed), on an
+  # H100 the first half of s39b.
+  s40c) NUM_EVALS=80 anchor sac walker_walk 0.75 270 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
