@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import pathlib
 from typing import Any, Iterable
@@ -163,12 +164,33 @@ def return_at_budget(run: Run, x_key: str, budget: float, slack: float = 1.0) ->
 
 
 def mean_rate(run: Run, key: str = "env_steps_per_s") -> float:
-  """A logged rate (``env_steps_per_s``, ``updates_per_s``) averaged over the run's logging
-  intervals; NaN if none was logged. Each interval counts training only (no compilation or
-  evaluation), so this is the loop's steady rate."""
-  v = run.series(key)
-  v = v[np.isfinite(v)]
-  return float(v.mean()) if v.size else float("nan")
+  """A logged rate (``env_steps_per_s``, ``updates_per_s``) over the run's training time: each
+  logging interval's rate weighted by its wall-clock seconds, so that env steps/s is the
+  steps over the seconds. Intervals count training only (no compilation or evaluation), so
+  this is the loop's steady rate. NaN if no rate was logged; the plain mean of the rates where
+  the log has no wall-clock to weigh them by.
+
+  Unweighted, the last interval of a wall-clock budget (one iteration past the last
+  evaluation, and synced) counted as much as a full one: session 40's walker_walk read 35.3 k
+  env steps/s for a loop that ran 36.6 k in every full interval.
+
+  >>> rows = [(0.0, None), (10.0, 100.0), (20.0, 100.0), (20.5, 20.0)]  # (wall_clock_s, rate)
+  >>> run = Run(path=pathlib.Path("r"), config={}, meta={},
+  ...           metrics=[{"wall_clock_s": t, "env_steps_per_s": v} for t, v in rows])
+  >>> round(mean_rate(run), 2)  # (10 * 100 + 10 * 100 + 0.5 * 20) / 20.5, not 73.33
+  98.05
+  """
+  rates, weights, t_prev = [], [], 0.0
+  for m in run.metrics:
+    t, v = m.get("wall_clock_s"), m.get(key)
+    if v is not None and math.isfinite(v):
+      rates.append(v)
+      weights.append(max(t - t_prev, 0.0) if t is not None else 0.0)
+    if t is not None:
+      t_prev = t
+  if not rates:
+    return float("nan")
+  return float(np.average(rates, weights=weights if sum(weights) > 0 else None))
 
 
 def mean_curve(runs: list[Run], x_key: str) -> tuple[np.ndarray, np.ndarray]:

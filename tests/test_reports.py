@@ -12,6 +12,7 @@ import pytest
 
 from harness.logs import LogFormatError, append_jsonl, read_json, write_json_atomic
 from reports import check, figures, report, stats
+from reports import runs as runs_lib
 from reports.runs import Run, final_returns, load_runs, return_at_budget
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
@@ -569,6 +570,30 @@ direction = "max"
   assert check.check_main([str(runs_root), "--thresholds", path]) == 0
   assert "section gpu: skipped" in capsys.readouterr().out
   assert check.check_main([str(runs_root), "--thresholds", path, "--section", "gpu"]) == 2
+
+
+def _rate_run(rows) -> Run:
+  return Run(path=pathlib.Path("r"), config={}, meta={},
+             metrics=[{"wall_clock_s": t, "env_steps_per_s": v} for t, v in rows])
+
+
+def test_mean_rate_weighs_each_interval_by_its_seconds():
+  """Steps over seconds: a wall-clock budget's last interval, one synced iteration long, no
+  longer counts as much as a full one (session 40: 35.3 k read for a loop at 36.6 k)."""
+  rows = [(0.0, None), (10.0, 100.0), (20.0, 100.0), (20.5, 20.0)]
+  assert runs_lib.mean_rate(_rate_run(rows)) == pytest.approx((1000 + 1000 + 10) / 20.5)
+  # An eval line at the same wall-clock as its train line adds no seconds, so no weight.
+  assert runs_lib.mean_rate(_rate_run([(10.0, 50.0), (10.0, 50.0), (30.0, 80.0)])) == \
+      pytest.approx((10 * 50 + 20 * 80) / 30)
+  # Without a clock to weigh by, the plain mean; without a rate, NaN.
+  assert runs_lib.mean_rate(_rate_run([(None, 10.0), (None, 30.0)])) == pytest.approx(20.0)
+  assert np.isnan(runs_lib.mean_rate(_rate_run([(0.0, None), (5.0, float("nan"))])))
+
+
+def test_runs_docstring_examples_hold():
+  import doctest
+  result = doctest.testmod(runs_lib)
+  assert result.attempted and not result.failed
 
 
 def test_check_env_steps_per_s_is_the_mean_over_seeds(tmp_path, capsys):
