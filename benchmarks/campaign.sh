@@ -446,7 +446,15 @@ case $part in
   # an H200 beside s40's D4PG and SAC seed 1 (s38b there: 0.26-0.47x, one SAC seed), on an
   # H100 the first half of s39b.
   s40c) NUM_EVALS=80 anchor sac walker_walk 0.75 270 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40c, s7s, s9s)"; exit 2 ;;
+  # s40d, s40e: the rest of s40a/s40b's comparison on finger_turn_hard and acrobot_swingup:
+  # Brax SAC (one minute; its compile took 33-39 s on a warm H200, s40), and our PPO, 3 seeds,
+  # evaluated every ~4.9 M env steps as on walker_walk (s29b): each evaluation of 1 000-step
+  # episodes costs seconds, and PPO runs ~0.3-0.8 M env steps/s there.
+  s40d) anchor sac finger_turn_hard 1.0 230
+        anchor sac acrobot_swingup 1.0 230 ;;
+  s40e) EVAL_EVERY=4915200 train ppo finger_turn_hard 1.0 220
+        EVAL_EVERY=4915200 train ppo acrobot_swingup 1.0 220 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
