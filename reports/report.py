@@ -20,8 +20,8 @@ import numpy as np
 
 from harness.logs import LogFormatError
 from reports import figures, stats
-from reports.runs import (Run, final_returns, group_by, load_runs, mean_curve, mean_rate,
-                          return_at_budget)
+from reports.runs import (WALL_CLOCK_SLACK, Run, final_returns, group_by, load_runs,
+                          mean_curve, mean_rate, return_at_budget)
 
 # Returns to reach, from the paper's control-suite curves (about where D4PG plateaus).
 DEFAULT_THRESHOLDS: dict[str, float] = {
@@ -104,31 +104,25 @@ def final_return_table(runs: Sequence[Run], seed: int = 0) -> Table:
 
 
 _TIME_POINTS_MIN = (1, 2, 5, 10, 20, 30, 60)
-_POINT_SLACK = 1.01
-"""An evaluation up to 1 % past a point counts at it. Our runs stop at the first iteration past
-their budget, so a one-minute run's final evaluation lands a fraction of a second after 60 s
-(60.0x s in session 36) and would otherwise drop out of the 1-min column, leaving an
-evaluation up to a whole eval interval earlier. Brax's anchors stop at their first
-evaluation past the budget, seconds after it, and keep their earlier value."""
 
 
 def return_at_time_table(runs: Sequence[Run], seed: int = 0) -> Table:
   """Return at fixed minutes of training (the last evaluation at or before each, within
-  ``_POINT_SLACK``), mean over seeds with its 95 % bootstrap CI: the comparison a fixed GPU
+  ``WALL_CLOCK_SLACK``), mean over seeds with its 95 % bootstrap CI: the comparison a fixed GPU
   budget asks for.
 
   The points are the standard minutes up to the longest run; a variant that stopped short of
   a point shows "–" there rather than an earlier value.
   """
   longest = max((r.last("wall_clock_s") or 0.0) for r in runs)
-  points = [m for m in _TIME_POINTS_MIN if m * 60 <= longest * _POINT_SLACK]
+  points = [m for m in _TIME_POINTS_MIN if m * 60 <= longest * WALL_CLOCK_SLACK]
   points = points or [_TIME_POINTS_MIN[0]]
   header = ["task", "variant"] + [f"{m} min" for m in points]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     row = [task, variant]
     for m in points:
-      values = np.array([return_at_budget(r, "wall_clock_s", m * 60, _POINT_SLACK) for r in rs])
+      values = np.array([return_at_budget(r, "wall_clock_s", m * 60, WALL_CLOCK_SLACK) for r in rs])
       values = values[np.isfinite(values)]
       if values.size < len(rs) or not values.size:
         row.append("–")

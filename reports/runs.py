@@ -16,6 +16,13 @@ from reports.stats import interpolate
 
 X_KEYS = ("wall_clock_s", "actor_steps")
 X_LABELS = {"wall_clock_s": "wall-clock time (s)", "actor_steps": "actor steps"}
+WALL_CLOCK_SLACK = 1.01
+"""An evaluation up to 1 % past a wall-clock budget counts at it (``return_at_budget``'s
+``slack``, in the report's fixed-minute table and ``check``'s ``budget_wall_clock_s``). Our
+runs stop at the first iteration past their budget, so a one-minute run's final evaluation
+lands a fraction of a second after 60 s (60.0x s in session 36) and would otherwise drop out,
+leaving an evaluation up to a whole eval interval earlier. Brax's anchors stop at their first
+evaluation past the budget, seconds after it, and keep their earlier value."""
 
 
 @dataclasses.dataclass(frozen=True)

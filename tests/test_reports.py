@@ -596,6 +596,19 @@ def test_runs_docstring_examples_hold():
   assert result.attempted and not result.failed
 
 
+@pytest.mark.parametrize("secs_per_eval,expected", [(20.1, "800.0"), (20.4, "400.0")])
+def test_check_wall_clock_budget_counts_the_final_evaluation_just_past_it(
+    tmp_path, capsys, secs_per_eval, expected):
+  """A one-minute run's final evaluation lands just past 60 s; check reads it at the minute as
+  the report's fixed-minute table does (within ``WALL_CLOCK_SLACK``, 1 %): 60.3 s counts,
+  61.2 s leaves the evaluation before it (session 40's finger_turn_hard read 611, not 738)."""
+  make_run(tmp_path / "runs", "r", secs_per_eval=secs_per_eval, returns=(100.0, 400.0, 800.0))
+  entry = _ENTRY.replace("budget_actor_steps = 100000", "budget_wall_clock_s = 60")
+  path = write_thresholds(tmp_path / "t.toml", entry.format(bound=300))
+  assert check.check_main([str(tmp_path / "runs"), "--thresholds", path]) == 0
+  assert expected in capsys.readouterr().out
+
+
 def test_check_env_steps_per_s_is_the_mean_over_seeds(tmp_path, capsys):
   root = tmp_path / "runs"
   for seed, rate in enumerate((4000.0, 6000.0)):
