@@ -78,7 +78,7 @@ def usable_cores() -> int | None:
 
 
 def cpu_info(cpuinfo: str) -> dict[str, object]:
-  """The host CPU's model and which of ``_VECTOR_ISA`` it has, from the text of
+  r"""The host CPU's model and which of ``_VECTOR_ISA`` it has, from the text of
   /proc/cpuinfo. Two CPU runs are bit-identical only on hosts that agree here and in
   ``usable_cores`` (session 24: one program's returns differed between hosts of one model
   name, and between one and two cores of one host).
@@ -102,10 +102,35 @@ def _host_cpu() -> dict[str, object]:
   return {**cpu_info(text), "cpu_count": usable_cores()}
 
 
+def parse_gpu_uuids(text: str) -> list[str]:
+  r"""The UUIDs in ``nvidia-smi --query-gpu=uuid --format=csv,noheader``'s output.
+
+  >>> parse_gpu_uuids("GPU-5a1c-01\nGPU-77e0-02\n")
+  ['GPU-5a1c-01', 'GPU-77e0-02']
+  """
+  return [line.strip() for line in text.splitlines() if line.strip().startswith("GPU-")]
+
+
+@functools.cache
+def gpu_uuids() -> list[str] | None:
+  """The visible GPUs' UUIDs (``CUDA_VISIBLE_DEVICES``'s, where set), which tell one machine
+  from another of the same card: a report pairs runs by card, and two machines of one card
+  differ by 10-30 % (benchmarks/README.md). None where nvidia-smi cannot say."""
+  cmd = ["nvidia-smi", "--query-gpu=uuid", "--format=csv,noheader"]
+  if os.environ.get("CUDA_VISIBLE_DEVICES"):
+    cmd += ["-i", os.environ["CUDA_VISIBLE_DEVICES"]]
+  try:
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=10, check=True).stdout
+  except (OSError, subprocess.SubprocessError):
+    return None
+  return parse_gpu_uuids(out) or None
+
+
 def device_info() -> dict[str, object]:
   d = jax.devices()[0]
   return {"device": "cpu" if d.platform == "cpu" else d.device_kind,
-          "device_platform": d.platform, "device_count": jax.device_count(), **_host_cpu()}
+          "device_platform": d.platform, "device_count": jax.device_count(),
+          "device_uuids": None if d.platform == "cpu" else gpu_uuids(), **_host_cpu()}
 
 
 def meta(backend: str) -> dict[str, object]:

@@ -158,28 +158,31 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
 
 def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
                        target: float = TARGET_RATIO) -> Table:
-  """Each variant's wall-clock to the threshold over each Brax anchor's on the same task and device,
-  with the range that the two evaluation grids leave the ratio (``stats.ratio_range`` of their mean
-  curves' ``crossing_interval``; a curve that never got there crossed after its last evaluation, if
-  at all). The last column is "met" where the whole range is at most ``target``, "missed" where it
-  is all at or above, and "open" where the grids allow both: a ratio of times is claimed only as far
-  as the evaluations bound it. Across devices a ratio says little (machines differ by 10-30 %), so
-  only runs on one device are paired; a pair that bounds nothing (0 to inf) is left out. Where
-  seeds' grids differ (Brax's, one process per seed), the mean curve interpolates between their
-  evaluations (``mean_curve``), and so do these bounds.
+  """Each variant's wall-clock to the threshold over each Brax anchor's on the same task and
+  device, with the range that the two evaluation grids leave the ratio (``stats.ratio_range``
+  of their mean curves' ``crossing_interval``; a curve that never got there crossed after its
+  last evaluation, if at all). The last column is "met" where the whole range is at most
+  ``target``, "missed" where it is all at or above, and "open" where the grids allow both: a
+  ratio of times is claimed only as far as the evaluations bound it. Across devices a ratio
+  says little (machines differ by 10-30 %), so only runs on one device are paired, and
+  "machines" counts the GPUs' machines the pair's runs span (``Run.machine``; "?" where a run
+  does not record one): 1 is a ratio measured on one machine. A pair that bounds nothing (0
+  to inf) is left out. Where seeds' grids differ (Brax's, one process per seed), the mean
+  curve interpolates between their evaluations (``mean_curve``), and so do these bounds.
   """
-  header = ["task", "variant", "anchor", "device", "wall-clock s", "anchor s", "ratio",
-            "range", f"<= {target:g}x"]
-  # (task, variant) -> (device, crossing interval), each mean curve computed once
-  cells = {(task, variant): (_distinct(r.hardware for r in rs), stats.crossing_interval(
-               *mean_curve(rs, "wall_clock_s"), float(thresholds[task])))
+  header = ["task", "variant", "anchor", "device", "machines", "wall-clock s", "anchor s",
+            "ratio", "range", f"<= {target:g}x"]
+  # (task, variant) -> (device, machines, crossing interval), each mean curve computed once
+  cells = {(task, variant): (_distinct(r.hardware for r in rs), [r.machine for r in rs],
+                             stats.crossing_interval(*mean_curve(rs, "wall_clock_s"),
+                                                     float(thresholds[task])))
            for (task, variant), rs in group_by(runs, "task", "variant").items()
            if task in thresholds}
   rows = []
-  for (task, variant), (device, ours) in cells.items():
+  for (task, variant), (device, machines, ours) in cells.items():
     if variant.startswith(ANCHOR_PREFIX):
       continue
-    for (anchor_task, anchor), (anchor_device, theirs) in cells.items():
+    for (anchor_task, anchor), (anchor_device, anchor_machines, theirs) in cells.items():
       if anchor_task != task or not anchor.startswith(ANCHOR_PREFIX) or anchor_device != device:
         continue
       lo, hi = stats.ratio_range(ours, theirs)
@@ -187,8 +190,10 @@ def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
         continue  # neither bounds the other (an anchor cut off before it trained, say)
       verdict = "met" if hi <= target else "missed" if lo >= target else "open"
       both = math.isfinite(ours[1]) and math.isfinite(theirs[1])
-      rows.append([task, variant, anchor, device, _num(ours[1]), _num(theirs[1]),
-                   _num(ours[1] / theirs[1] if both else math.nan, 2),
+      pair = machines + anchor_machines
+      rows.append([task, variant, anchor, device,
+                   "?" if None in pair else str(len(set(pair))), _num(ours[1]),
+                   _num(theirs[1]), _num(ours[1] / theirs[1] if both else math.nan, 2),
                    f"{_bound(lo)}-{_bound(hi)}", verdict])
   return header, rows
 

@@ -77,6 +77,13 @@ class Run:
     return f"cpu ({model}, {cores} cores{f', {isa[-1]}' if isa else ''})"
 
   @property
+  def machine(self) -> str | None:
+    """The GPUs this run ran on, by UUID (``harness.meta.gpu_uuids``): one machine against
+    another of the same card. None for a CPU run, or a log from before session 40."""
+    uuids = self.meta.get("device_uuids")
+    return ",".join(sorted(uuids)) if uuids else None
+
+  @property
   def backend(self) -> str:
     return str(self.meta.get("backend") or self.config.get("backend", "?"))
 

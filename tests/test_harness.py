@@ -189,6 +189,7 @@ def test_random_baseline_end_to_end(random_run):
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "finished" and meta["backend"] == BACKEND
   assert meta["device_platform"] == "cpu" and "jax" in meta["versions"]
+  assert meta["device_uuids"] is None  # a CPU has no GPU's machine to name
   assert meta["cpu_count"] >= 1 and isinstance(meta["cpu_isa"], list)
   # The commit of the code the process imported, not of the tree when the run began.
   assert meta["git_commit"] == meta_lib.running_code()["git_commit"]
@@ -631,3 +632,22 @@ def test_version_1_updates_per_s_is_read_per_seed(tmp_path):
             "updates_per_s": 99.0}]
   path.write_text("".join(json.dumps(line) + "\n" for line in lines))
   assert [r["updates_per_s"] for r in logs.read_metrics(path)] == [None, 50.0, 7.0, 99.0]
+
+
+def test_gpu_uuids_of_nvidia_smi(tmp_path, monkeypatch):
+  """``gpu_uuids`` reads nvidia-smi's UUIDs, of the visible GPUs only (they tell one machine
+  of a card from another in the reports); without nvidia-smi (a CPU host) it records none."""
+  fake, args = tmp_path / "nvidia-smi", tmp_path / "args"
+  fake.write_text(f'#!/bin/sh\necho "$@" > {args}\nprintf "GPU-1111\\nGPU-2222\\n"\n')
+  fake.chmod(0o755)
+  monkeypatch.setenv("PATH", str(tmp_path))
+  monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "0,1")
+  meta_lib.gpu_uuids.cache_clear()
+  try:
+    assert meta_lib.gpu_uuids() == ["GPU-1111", "GPU-2222"]
+    assert args.read_text().split()[-2:] == ["-i", "0,1"]
+    fake.unlink()
+    meta_lib.gpu_uuids.cache_clear()
+    assert meta_lib.gpu_uuids() is None
+  finally:
+    meta_lib.gpu_uuids.cache_clear()

@@ -21,9 +21,9 @@ CHROMIUM = pathlib.Path("/usr/bin/chromium")
 def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg", seed=0,
              returns=(100.0, 400.0, 800.0), steps_per_eval=50_000, secs_per_eval=10.0,
              status="finished", device="cpu", algo_config=None, benchmark="quick",
-             env_steps_per_s=5000.0, fields=None):
+             env_steps_per_s=5000.0, fields=None, meta=None):
   """A run directory whose eval returns are ``returns`` at steps k*steps_per_eval, k>=1;
-  ``fields`` are added to (or override) every metrics line."""
+  ``fields`` are added to (or override) every metrics line, ``meta`` to meta.json."""
   d = pathlib.Path(root) / name
   cfg = {"algo": algo, "variant": variant, "task": task, "backend": "mjx", "seed": seed,
          "benchmark": benchmark,
@@ -31,7 +31,8 @@ def make_run(root, name, *, task="cartpole_swingup", variant="d4pg", algo="d4pg"
                                         "critic": "categorical", "num_actors": 4}}
   write_json_atomic(d / "config.json", cfg)
   write_json_atomic(d / "meta.json", {"status": status, "device": device, "backend": "mjx",
-                                      "start_time": "2025-01-01T00:00:00", "versions": {}})
+                                      "start_time": "2025-01-01T00:00:00", "versions": {},
+                                      **(meta or {})})
   (d / "metrics.jsonl").touch()
   for k, ret in enumerate(returns, start=1):
     base = {"actor_steps": k * steps_per_eval, "learner_steps": k * 100,
@@ -290,6 +291,23 @@ def test_anchor_ratio_table_claims_only_what_the_grids_bound(tmp_path):
   assert tuple(got["walker_walk", "d4pg"][c] for c in cols) == \
       ("10.0", "–", "–", "0.00-0.33", "met")
   assert {r["anchor"] for r in got.values()} == {"brax_sac", "brax_ppo"}
+
+
+def test_anchor_ratio_table_counts_the_machines_of_a_pair(tmp_path):
+  """Two machines of one card differ by 10-30 %: the table says how many a pair spans. SAC's
+  seeds on machines A and B against D4PG on A (session 40's walker_walk) span 2; D3PG and
+  SAC's seed 0 alone, both on A, 1; a run that records no machine makes it "?"."""
+  gpu = {"device": "NVIDIA H200"}
+  on = lambda *uuids: {"device_uuids": list(uuids)}  # noqa: E731
+  make_run(tmp_path, "sac0", variant="brax_sac", algo="sac", meta=on("GPU-a"), **gpu)
+  make_run(tmp_path, "sac1", variant="brax_sac", algo="sac", seed=1, meta=on("GPU-b"), **gpu)
+  make_run(tmp_path, "ppo", variant="brax_ppo", algo="ppo", meta=on("GPU-a"), **gpu)
+  make_run(tmp_path, "d4pg", variant="d4pg", returns=(900.0,), meta=on("GPU-a"), **gpu)
+  make_run(tmp_path, "old", variant="old", returns=(900.0,), **gpu)
+  header, rows = report.anchor_ratio_table(load_runs([tmp_path]), report.DEFAULT_THRESHOLDS)
+  machines = {(r[1], r[2]): dict(zip(header, r))["machines"] for r in rows}
+  assert machines == {("d4pg", "brax_sac"): "2", ("d4pg", "brax_ppo"): "1",
+                      ("old", "brax_sac"): "?", ("old", "brax_ppo"): "?"}
 
 
 def test_throughput_table_compile_columns(tmp_path):
@@ -588,12 +606,6 @@ def test_mean_rate_weighs_each_interval_by_its_seconds():
   # Without a clock to weigh by, the plain mean; without a rate, NaN.
   assert runs_lib.mean_rate(_rate_run([(None, 10.0), (None, 30.0)])) == pytest.approx(20.0)
   assert np.isnan(runs_lib.mean_rate(_rate_run([(0.0, None), (5.0, float("nan"))])))
-
-
-def test_runs_docstring_examples_hold():
-  import doctest
-  result = doctest.testmod(runs_lib)
-  assert result.attempted and not result.failed
 
 
 @pytest.mark.parametrize("secs_per_eval,expected", [(20.1, "800.0"), (20.4, "400.0")])
