@@ -438,7 +438,8 @@ case $part in
   # cartpole_swingup's thresholds soonest, s38-s39) against Brax PPO, a minute each. s40a is a
   # fresh machine's first call: D4PG's first compile there took 162 s (s39), so its first
   # limit allows for it. Episodes are 1 000 steps: an evaluation every 300 k (~10 a run).
-  s40a) EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 300 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
+  s40a) EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 300 d4pg_b4096_lr1e-3 \
+          "${B4096_LR1E3[@]}"
         EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}" ;;
   s40b) anchor ppo finger_turn_hard 1.0 220
         anchor ppo acrobot_swingup 1.0 220 ;;
