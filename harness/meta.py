@@ -111,8 +111,8 @@ def parse_gpu_uuids(text: str) -> list[str]:
   return [line.strip() for line in text.splitlines() if line.strip().startswith("GPU-")]
 
 
-@functools.cache
-def gpu_uuids() -> list[str] | None:
+@functools.cache  # a tuple: the cached value is shared
+def gpu_uuids() -> tuple[str, ...] | None:
   """The visible GPUs' UUIDs (``CUDA_VISIBLE_DEVICES``'s, where set), which tell one machine
   from another of the same card: a report pairs runs by card, and two machines of one card
   differ by 10-30 % (benchmarks/README.md). None where nvidia-smi cannot say."""
@@ -123,7 +123,7 @@ def gpu_uuids() -> list[str] | None:
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=10, check=True).stdout
   except (OSError, subprocess.SubprocessError):
     return None
-  return parse_gpu_uuids(out) or None
+  return tuple(parse_gpu_uuids(out)) or None
 
 
 def device_info() -> dict[str, object]:

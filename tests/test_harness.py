@@ -644,7 +644,7 @@ def test_gpu_uuids_of_nvidia_smi(tmp_path, monkeypatch):
   monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "0,1")
   meta_lib.gpu_uuids.cache_clear()
   try:
-    assert meta_lib.gpu_uuids() == ["GPU-1111", "GPU-2222"]
+    assert meta_lib.gpu_uuids() == ("GPU-1111", "GPU-2222")
     assert args.read_text().split()[-2:] == ["-i", "0,1"]
     fake.unlink()
     meta_lib.gpu_uuids.cache_clear()
