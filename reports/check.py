@@ -35,7 +35,7 @@ import numpy as np
 
 from harness.logs import LogFormatError
 from reports import stats
-from reports.runs import WALL_CLOCK_SLACK, Run, load_runs, mean_curve, mean_rate, return_at_budget
+from reports.runs import Run, load_runs, mean_curve, mean_rate, return_at_budget
 
 SECTIONS = ("cpu", "gpu")
 METRICS = ("eval_return_at", "time_to_return", "env_steps_per_s")
@@ -113,10 +113,7 @@ def metric_value(runs: Sequence[Run], entry: dict[str, Any]) -> tuple[float, str
       vals = np.array([mean_rate(r, "env_steps_per_s") for r in runs])
     else:
       key = next(k for k in _BUDGETS if k in entry)
-      # A wall-clock budget's final evaluation lands just past it; step budgets are exact.
-      slack = WALL_CLOCK_SLACK if _BUDGETS[key] == "wall_clock_s" else 1.0
-      vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key]), slack)
-                       for r in runs])
+      vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key])) for r in runs])
     ok = np.isfinite(vals)
     return (float(vals[ok].mean()) if ok.any() else float("nan")), f"{ok.sum()}/{len(runs)}"
   t = stats.first_crossing(*mean_curve(list(runs), "wall_clock_s"),

@@ -122,7 +122,7 @@ def return_at_time_table(runs: Sequence[Run], seed: int = 0) -> Table:
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     row = [task, variant]
     for m in points:
-      values = np.array([return_at_budget(r, "wall_clock_s", m * 60, WALL_CLOCK_SLACK) for r in rs])
+      values = np.array([return_at_budget(r, "wall_clock_s", m * 60) for r in rs])
       values = values[np.isfinite(values)]
       if values.size < len(rs) or not values.size:
         row.append("–")

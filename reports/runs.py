@@ -17,8 +17,8 @@ from reports.stats import interpolate
 X_KEYS = ("wall_clock_s", "actor_steps")
 X_LABELS = {"wall_clock_s": "wall-clock time (s)", "actor_steps": "actor steps"}
 WALL_CLOCK_SLACK = 1.01
-"""An evaluation up to 1 % past a wall-clock budget counts at it (``return_at_budget``'s
-``slack``, in the report's fixed-minute table and ``check``'s ``budget_wall_clock_s``). Our
+"""An evaluation up to 1 % past a wall-clock budget counts at it (``return_at_budget``, so the
+report's fixed-minute table and ``check``'s ``budget_wall_clock_s`` alike). Our
 runs stop at the first iteration past their budget, so a one-minute run's final evaluation
 lands a fraction of a second after 60 s (60.0x s in session 36) and would otherwise drop out,
 leaving an evaluation up to a whole eval interval earlier. Brax's anchors stop at their first
@@ -163,9 +163,9 @@ def final_returns(runs: Iterable[Run], last: int = 1) -> np.ndarray:
   return np.array(out, float)
 
 
-def return_at_budget(run: Run, x_key: str, budget: float, slack: float = 1.0) -> float:
-  """The last eval return at or before ``budget`` (or up to ``slack`` times it); NaN if none
-  or the run stopped short.
+def return_at_budget(run: Run, x_key: str, budget: float) -> float:
+  """The last eval return at or before ``budget`` (a wall-clock one within
+  ``WALL_CLOCK_SLACK``; step budgets are exact); NaN if none or the run stopped short.
 
   A run still going (or killed) before the budget would otherwise report an early value as
   if it were the value at the budget; a finished run counts even if its last logged step
@@ -173,7 +173,7 @@ def return_at_budget(run: Run, x_key: str, budget: float, slack: float = 1.0) ->
   """
   x, y = run.evals(x_key)
   reached = run.finished or (run.last(x_key) or 0) >= budget
-  ok = x <= budget * slack
+  ok = x <= budget * (WALL_CLOCK_SLACK if x_key == "wall_clock_s" else 1.0)
   return float(y[ok][-1]) if reached and ok.any() else float("nan")
 
 
