@@ -415,8 +415,9 @@ case $part in
   # 1.16x Brax PPO's 24.0 s (s38c, H100), in 2.0 M env steps at 72 k/s, learner-bound (8
   # updates of 4 096 per iteration of 1 024 env steps). Replay ratio 8 (2 updates) and 16 (4)
   # run ~4x and ~2x the env steps/s; if they need less than that many more env steps, they
-  # reach 800 sooner. Grids of ~4-6 s at those rates (~460 s).
-  s39c) EVAL_EVERY=1000000 train d4pg cartpole_swingup 1.0 250 d4pg_b4096_lr1e-3_rr8 \
+  # reach 800 sooner. Grids of ~4-6 s at those rates. As a fresh machine's first call (its
+  # first compile took 162 s, s39), the first limit allows for it (~530 s).
+  s39c) EVAL_EVERY=1000000 train d4pg cartpole_swingup 1.0 320 d4pg_b4096_lr1e-3_rr8 \
           "${B4096_LR1E3[@]}" --replay-ratio 8
         EVAL_EVERY=800000 train d4pg cartpole_swingup 1.0 210 d4pg_b4096_lr1e-3_rr16 \
           "${B4096_LR1E3[@]}" --replay-ratio 16 ;;
