@@ -456,7 +456,19 @@ case $part in
         anchor sac acrobot_swingup 1.0 230 ;;
   s40e) EVAL_EVERY=4915200 train ppo finger_turn_hard 1.0 220
         EVAL_EVERY=4915200 train ppo acrobot_swingup 1.0 220 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s7s, s9s)"; exit 2 ;;
+  # s41a: cartpole_swingup and finger_turn_hard at batch 8 192 (Adam 1e-3, replay ratio 32:
+  # 4 updates per iteration, not 8). At replay ratio 8, 16 and 32 D4PG needed the same ~16 k
+  # updates of 4 096 to reach 800 on cartpole_swingup (s41, H200; s39, H100), so its time there
+  # is its updates/s; an update of 4 096 took 3.1x one of 256 for 16x the samples (s3), so one
+  # of 8 192 should cost well under 2x: if it needs fewer than twice the env steps per
+  # threshold, it gets there sooner. Evaluated every ~4-6 s at ~100 k env steps/s (~520 s).
+  s41a) EVAL_EVERY=500000 train d4pg cartpole_swingup 1.0 260 d4pg_b8192_lr1e-3 \
+          --batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3
+        EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 260 d4pg_b8192_lr1e-3 \
+          --batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3 ;;
+  # s41b: our PPO on acrobot_swingup, which s40e's call cut in its compile (s41), as above.
+  s41b) EVAL_EVERY=4915200 train ppo acrobot_swingup 1.0 220 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
