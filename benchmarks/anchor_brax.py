@@ -323,7 +323,7 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
       "task": cfg.task, "backend": cfg.backend, "seed": cfg.seed, "benchmark": cfg.benchmark,
       "algo_config": config.to_dict(), "ignored_settings": ignored,
       "run": dataclasses.asdict(cfg)})
-  meta = make_meta(cfg.backend)
+  meta = {**make_meta(cfg.backend), "program_seeds": 1}  # one seed per process
   logs.write_json_atomic(d / logs.META, meta)
 
   recorder = _Recorder(d / logs.METRICS, cfg.minutes, label=f"{variant} {cfg.task}",

@@ -161,7 +161,8 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
 
   for d in dirs if main else ():
     status = logs.read_json(d / logs.META) if resume and (d / logs.META).exists() else None
-    meta = {**make_meta(run.backend), "devices": layout.count}
+    # program_seeds: the report's per-device throughput (seeds share the devices' time).
+    meta = {**make_meta(run.backend), "devices": layout.count, "program_seeds": len(seeds)}
     if status:  # keep the original start, add this resumption
       meta["start_time"] = status.get("start_time", meta["start_time"])
       meta["resumed"] = status.get("resumed", 0) + 1

@@ -30,7 +30,9 @@ _FIXED = {
     "ddpg": dict(color="black", linestyle=":", linewidth=1.5),
     "ppo": dict(color="#2a7f62", linestyle="-.", linewidth=1.5),
     "brax_ppo": dict(color="#7f7f7f", linestyle="-.", linewidth=1.2),
-    "brax_sac": dict(color="#7f7f7f", linestyle=(0, (5, 1, 1, 1)), linewidth=1.2),
+    # Darker than Brax PPO's grey: the two anchors share a panel, and their dashes alone
+    # were hard to tell apart at a figure's size.
+    "brax_sac": dict(color="#3f3f3f", linestyle=(0, (5, 1, 1, 1)), linewidth=1.2),
     "random": dict(color="#bbbbbb", linestyle=":", linewidth=1.0),
 }
 

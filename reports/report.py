@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import collections
 import html
 import math
 import os
@@ -198,23 +199,54 @@ def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
   return header, rows
 
 
+def program_seeds(runs: Sequence[Run]) -> dict[pathlib.Path, int | None]:
+  """How many seeds shared each run's compiled program, and so its devices' time.
+
+  meta.json's ``program_seeds`` where written (from session 41 on). Older logs: a Brax anchor
+  ran one seed per process; a run of ``harness.train`` with ``vmap_seeds`` off one, and with
+  it on as many as its siblings, the runs of its task and variant in its folder (the campaign
+  and sweeps start one program per such cell). None where a log says neither.
+  """
+  cell = lambda r: (r.path.parent, r.task, r.variant)  # noqa: E731
+  siblings = collections.Counter(cell(r) for r in runs)
+  def one(r: Run) -> int | None:
+    if r.meta.get("program_seeds") is not None:
+      return int(r.meta["program_seeds"])
+    if r.variant.startswith(ANCHOR_PREFIX):
+      return 1
+    vmap = (r.config.get("run") or {}).get("vmap_seeds")
+    return None if vmap is None else siblings[cell(r)] if vmap else 1
+  return {r.path: one(r) for r in runs}
+
+
 def throughput_table(runs: Sequence[Run]) -> Table:
   """Throughput averaged over each run's logging intervals, then over seeds.
 
+  Env steps/s and updates/s are per seed. Seeds vmapped in one program share its devices,
+  while a Brax anchor runs one seed per process, alone on its card: "env steps/s per device"
+  is each run's rate times the seeds of its program (``program_seeds``) over its devices, what
+  a card simulated per second for the cell, the figure to set beside an anchor's.
   Compile time comes twice: all of a run's (init, training iteration, evaluation), and the
   training iteration's alone, the one figure a Brax anchor has (both of its columns are
   that); logs older than ``compile_step_s`` show "–" there. The device column lists every
   host a cell's seeds ran on: more than one, and its speeds are a mean over machines.
   """
-  header = ["task", "variant", "env steps/s", "updates/s", "compile s", "step compile s",
-            "device", "backend"]
+  header = ["task", "variant", "env steps/s", "updates/s", "seeds / program",
+            "env steps/s per device", "compile s", "step compile s", "device", "backend"]
+  sizes = program_seeds(runs)
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     env = _mean_of(mean_rate(r, "env_steps_per_s") for r in rs)
     upd = _mean_of(mean_rate(r, "updates_per_s") for r in rs)
+    per_device = [None if sizes[r.path] is None else
+                  mean_rate(r, "env_steps_per_s") * sizes[r.path] / r.meta.get("devices", 1)
+                  for r in rs]
     comp = _mean_of(r.last("compile_s") for r in rs)
     step = _mean_of(r.last("compile_step_s") for r in rs)
-    rows.append([task, variant, _num(env, 0), _num(upd, 1), _num(comp, 1), _num(step, 1),
+    rows.append([task, variant, _num(env, 0), _num(upd, 1),
+                 _distinct("?" if sizes[r.path] is None else sizes[r.path] for r in rs),
+                 "–" if None in per_device else _num(_mean_of(per_device), 0),
+                 _num(comp, 1), _num(step, 1),
                  _distinct(r.hardware for r in rs), _distinct(r.backend for r in rs)])
   return header, rows
 

@@ -325,6 +325,28 @@ def test_throughput_table_compile_columns(tmp_path):
   assert by_variant["d3pg"]["step compile s"] == "–"
 
 
+def test_throughput_table_per_device_counts_the_seeds_of_a_program(tmp_path):
+  """Seeds vmapped in one program share its card; a Brax anchor has its card to itself. A log
+  before session 41 counts its siblings (3 here: 3 x 5 000); meta's program_seeds, over its
+  devices, wins (2 x 4 000 / 2); one that says neither shows "?" and "–"."""
+  def with_run(d, **run):
+    write_json_atomic(d / "config.json", {**read_json(d / "config.json"), "run": run})
+  for seed in range(3):
+    with_run(make_run(tmp_path / "call1", f"d4pg{seed}", seed=seed), vmap_seeds=True)
+  make_run(tmp_path / "call1", "ppo", variant="brax_ppo", algo="ppo", env_steps_per_s=2e4)
+  for seed in range(2):
+    with_run(make_run(tmp_path / "call2", f"d3pg{seed}", variant="d3pg", seed=seed,
+                      env_steps_per_s=4000.0, meta={"program_seeds": 2, "devices": 2}),
+             vmap_seeds=True)
+  with_run(make_run(tmp_path / "call2", "serial", variant="serial"), vmap_seeds=False)
+  make_run(tmp_path / "call2", "old", variant="old")
+  header, rows = report.throughput_table(load_runs([tmp_path]))
+  got = {r[1]: (dict(zip(header, r))["seeds / program"],
+                dict(zip(header, r))["env steps/s per device"]) for r in rows}
+  assert got == {"d4pg": ("3", "15000"), "brax_ppo": ("1", "20000"), "d3pg": ("2", "4000"),
+                 "serial": ("1", "5000"), "old": ("?", "–")}
+
+
 def test_throughput_table_names_each_cpu_host(tmp_path):
   """A cell whose seeds ran on two CPU hosts lists both, each by model, cores and widest ISA;
   a run whose meta.json predates the host fields is plain "cpu"."""

@@ -419,6 +419,7 @@ def test_acting_on_4_devices_is_acting_on_one(one_device, four_devices):
         np.testing.assert_array_equal(a4[k], a1[k], err_msg=k)
     assert _evals(d1) == _evals(d4)
     assert logs.read_json(d4 / logs.META)["devices"] == D
+    assert logs.read_json(d4 / logs.META)["program_seeds"] == SEEDS
 
 
 def test_learning_on_4_devices_matches_one_statistically(one_device, four_devices):
