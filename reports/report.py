@@ -236,11 +236,11 @@ def throughput_table(runs: Sequence[Run]) -> Table:
   sizes = program_seeds(runs)
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
-    env = _mean_of(mean_rate(r, "env_steps_per_s") for r in rs)
+    rates = [mean_rate(r, "env_steps_per_s") for r in rs]
+    env = _mean_of(rates)
     upd = _mean_of(mean_rate(r, "updates_per_s") for r in rs)
-    per_device = [None if sizes[r.path] is None else
-                  mean_rate(r, "env_steps_per_s") * sizes[r.path] / r.meta.get("devices", 1)
-                  for r in rs]
+    per_device = [None if sizes[r.path] is None else x * sizes[r.path] / r.meta.get("devices", 1)
+                  for r, x in zip(rs, rates)]
     comp = _mean_of(r.last("compile_s") for r in rs)
     step = _mean_of(r.last("compile_step_s") for r in rs)
     rows.append([task, variant, _num(env, 0), _num(upd, 1),
