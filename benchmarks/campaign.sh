@@ -50,8 +50,9 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
 }
 # The variant d4pg_b4096_lr3e-4 of sweeps/suite.toml, as overrides (also for D3PG and ablations).
 B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
-# ... and its sibling d4pg_b4096_lr1e-3 (session 38).
+# ... and its sibling d4pg_b4096_lr1e-3 (session 38), and that at batch 8 192 (s41a).
 B4096_LR1E3=(--batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3)
+B8192_LR1E3=(--batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3)
 # SEED=S for another seed than 0, BACKEND=warp, NUM_EVALS=N for a finer evaluation grid than
 # the 20 over Brax's step budget that --minutes gives (evaluation is outside the clock).
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
@@ -462,10 +463,9 @@ case $part in
   # is its updates/s; an update of 4 096 took 3.1x one of 256 for 16x the samples (s3), so one
   # of 8 192 should cost well under 2x: if it needs fewer than twice the env steps per
   # threshold, it gets there sooner. Evaluated every ~4-6 s at ~100 k env steps/s (~520 s).
-  s41a) EVAL_EVERY=500000 train d4pg cartpole_swingup 1.0 260 d4pg_b8192_lr1e-3 \
-          --batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3
+  s41a) EVAL_EVERY=500000 train d4pg cartpole_swingup 1.0 260 d4pg_b8192_lr1e-3 "${B8192_LR1E3[@]}"
         EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 260 d4pg_b8192_lr1e-3 \
-          --batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3 ;;
+          "${B8192_LR1E3[@]}" ;;
   # s41b: our PPO on acrobot_swingup, which s40e's call cut in its compile (s41), as above.
   s41b) EVAL_EVERY=4915200 train ppo acrobot_swingup 1.0 220 ;;
   *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s7s, s9s)"; exit 2 ;;
