@@ -233,8 +233,10 @@ case $part in
        train d4pg "$task" 1.5 180 d4pg_b4096_lr3e-4_uniform "${B4096[@]}" --no-prioritized ;;
   s13) train d4pg humanoid_run 1.5 300 d4pg_b4096_lr3e-4 "${B4096[@]}"
        train ppo humanoid_run 1.5 250 ;;
-  s14) train ppo cheetah_run 1.5 180
-       train ppo finger_turn_hard 1.5 180 ;;  # acrobot_swingup's PPO is in s29d
+  # s14 ran in session 42 (an H200) as written before: evaluated at every iteration, its
+  # compile 88 s, it was cut at 50 s of training; finger_turn_hard's PPO had run in s40e. Now
+  # cheetah_run alone, one minute, evaluated as s40e's.
+  s14) EVAL_EVERY=4915200 train ppo cheetah_run 1.0 240 ;;
   # Session 25: a renewed budget, 1 620 s after one failed start, in three calls on one warm
   # machine, for what issues 2, 3 and 4 still need. The tree (9 MB) with the wheels and warp's
   # first part is over a call's 64 MiB, so warp's parts travel as ad / aa+ab / ac, and warp

@@ -138,11 +138,14 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
   """Wall-clock and actor steps until the mean-over-seeds curve first reaches the threshold.
 
   "eval before s" is the curve's evaluation before that one: the curve crossed in between,
-  so a ratio of two times is only as sharp as their grids. "seeds reached" counts the runs
-  that reached it on their own, to show the spread the mean hides.
+  so a ratio of two times is only as sharp as their grids. "held from s" is the evaluation
+  from which the curve stayed at or above the threshold through its last (``stats.held_from``;
+  "–" where it ended below): where it sits well after the first crossing, the seeds reached
+  the threshold and fell back. "seeds reached" counts the runs that reached it on their own,
+  to show the spread the mean hides.
   """
-  header = ["task", "variant", "threshold", "wall-clock s", "eval before s", "actor steps",
-            "seeds reached"]
+  header = ["task", "variant", "threshold", "wall-clock s", "eval before s", "held from s",
+            "actor steps", "seeds reached"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     if task not in thresholds:
@@ -152,8 +155,8 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
     t, before = stats.first_crossing(*wall, thr), stats.point_before_crossing(*wall, thr)
     s = stats.first_crossing(*mean_curve(rs, "actor_steps"), thr)
     reached = sum(math.isfinite(stats.first_crossing(*r.evals(), thr)) for r in rs)
-    rows.append([task, variant, _num(thr, 0), _num(t), _num(before), _num(s, 0),
-                 f"{reached}/{len(rs)}"])
+    rows.append([task, variant, _num(thr, 0), _num(t), _num(before),
+                 _num(stats.held_from(*wall, thr)), _num(s, 0), f"{reached}/{len(rs)}"])
   return header, rows
 
 

@@ -236,6 +236,20 @@ def point_before_crossing(x, y, threshold: float) -> float:
   return float(np.asarray(x, float)[i - 1]) if i else float("nan")
 
 
+def held_from(x, y, threshold: float) -> float:
+  """The first ``x`` from which ``y >= threshold`` at every point through the last: where a
+  curve that swings about the threshold settled above it. NaN if its last point is below.
+  A first crossing alone flatters a learner whose evaluations spike and fall back.
+
+  >>> held_from([0, 10, 20, 30, 40], [5, 90, 50, 85, 95], 80)
+  30.0
+  """
+  below = np.flatnonzero(~(np.asarray(y, float) >= threshold))  # NaN counts as below
+  n = np.asarray(x).size
+  i = int(below[-1]) + 1 if below.size else 0
+  return float(np.asarray(x, float)[i]) if i < n else float("nan")
+
+
 def crossing_interval(x, y, threshold: float) -> tuple[float, float]:
   """Where a curve sampled at ``x >= 0`` first reached ``threshold``: somewhere in
   ``(lo, hi]``, ``hi`` its first point at or above it and ``lo`` the point before (0 where

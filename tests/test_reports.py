@@ -241,9 +241,27 @@ def test_threshold_table(runs_root):
   d4pg = next(r for r in rows if r[:2] == ["cartpole_swingup", "d4pg"])
   # Mean curve: 100, 500, 800 at 10, 20, 30 s -> reaches 800 at 30 s, crossing after the
   # evaluation at 20 s; seeds 1 and 2 reach it.
-  assert d4pg[3:] == ["30.0", "20.0", "150000", "2/3"]
+  assert d4pg[3:] == ["30.0", "20.0", "30.0", "150000", "2/3"]
   walker = next(r for r in rows if r[0] == "walker_walk")
-  assert walker[3:] == ["20.0", "10.0", "100000", "3/3"]
+  assert walker[3:] == ["20.0", "10.0", "20.0", "100000", "3/3"]
+
+
+def test_threshold_table_says_where_a_swinging_curve_held(tmp_path):
+  """Evaluations at 10, 20, 30, 40 s: the mean curve first reaches 800 at 10 s, falls back at
+  20 s and stays above from 30 s; one that ends below never held."""
+  make_run(tmp_path, "swing", variant="swing", returns=(900.0, 100.0, 850.0, 900.0))
+  make_run(tmp_path, "fell", variant="fell", returns=(100.0, 900.0, 700.0))
+  _, rows = report.threshold_table(load_runs([tmp_path]), {"cartpole_swingup": 800.0})
+  cells = {r[1]: r[3:6] for r in rows}
+  assert cells == {"swing": ["10.0", "–", "30.0"], "fell": ["20.0", "10.0", "–"]}
+
+
+def test_held_from():
+  assert stats.held_from([0, 10, 20, 30, 40], [5, 90, 50, 85, 95], 80) == 30.0
+  assert stats.held_from([10, 20], [90, 95], 80) == 10.0  # from the first point
+  assert np.isnan(stats.held_from([10, 20], [90, 60], 80))  # ended below
+  assert np.isnan(stats.held_from([10, 20], [90, np.nan], 80))  # no last value: not held
+  assert np.isnan(stats.held_from([], [], 80))
 
 
 def test_point_before_crossing():
