@@ -470,7 +470,22 @@ case $part in
           "${B8192_LR1E3[@]}" ;;
   # s41b: our PPO on acrobot_swingup, which s40e's call cut in its compile (s41), as above.
   s41b) EVAL_EVERY=4915200 train ppo acrobot_swingup 1.0 220 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s7s, s9s)"; exit 2 ;;
+  # s42a, s42b: the replay table's size. Batch 8 192 did not cut the ~16 k updates D4PG needs
+  # to reach 800 on cartpole_swingup, and on both tasks its seeds swing by hundreds between
+  # evaluations and fall back from the threshold (s42, H200). On the CPU a table that forgot
+  # nothing halved that swing (s26). At K = 1 024 a table of 1e6 holds one episode per env and
+  # is overwritten every ~14 s on cartpole_swingup: 4e6 keeps the whole minute. The base
+  # (d4pg_b4096_lr1e-3 at 1e6) runs in the same call, so the pair shares a machine. s42a
+  # first: a fresh machine's first D4PG compile (up to ~160 s) is inside its first limit.
+  s42a) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 320 d4pg_b4096_lr1e-3 \
+          "${B4096_LR1E3[@]}"
+        EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
+  s42b) EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 260 d4pg_b4096_lr1e-3 \
+          "${B4096_LR1E3[@]}"
+        EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 260 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a, s42b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
