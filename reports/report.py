@@ -21,8 +21,8 @@ import numpy as np
 
 from harness.logs import LogFormatError
 from reports import figures, stats
-from reports.runs import (WALL_CLOCK_SLACK, Run, final_returns, group_by, load_runs,
-                          mean_curve, mean_rate, return_at_budget)
+from reports.runs import (WALL_CLOCK_SLACK, Run, final_returns, group_by, late_falls,
+                          load_runs, mean_curve, mean_rate, return_at_budget)
 
 # Returns to reach, from the paper's control-suite curves (about where D4PG plateaus).
 DEFAULT_THRESHOLDS: dict[str, float] = {
@@ -86,20 +86,21 @@ LATE_EVALS = 3
 
 
 def final_return_table(runs: Sequence[Run], seed: int = 0) -> Table:
-  """Final evaluation return per task x variant, and each run's mean over its last
-  ``LATE_EVALS`` evaluations: mean over seeds and its 95 % bootstrap CI for each."""
+  """Final evaluation return per task x variant, each run's mean over its last
+  ``LATE_EVALS`` evaluations, and how far it fell back between evaluations over the second
+  half of its run (``late_falls``, on the run's own grid: 0 for one that held or climbed):
+  mean over seeds and its 95 % bootstrap CI for each."""
   header = ["task", "variant", "seeds", "final return mean", "95 % CI",
-            f"last {LATE_EVALS} evals mean", "95 % CI"]
+            f"last {LATE_EVALS} evals mean", "95 % CI", "late fall", "95 % CI"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
-    row = []
-    for last in (1, LATE_EVALS):
-      scores = final_returns(rs, last)
-      point, lo, hi = stats.bootstrap_ci(scores, seed=seed)
+    row, finals = [], final_returns(rs)
+    for values in (finals, final_returns(rs, LATE_EVALS), late_falls(rs)):
+      point, lo, hi = stats.bootstrap_ci(values, seed=seed)
       row += [_num(point), f"[{_num(lo)}, {_num(hi)}]" if math.isfinite(point) else "–"]
     # An unfinished run contributes its latest evaluations; say so beside the count.
     unfinished = sum(not r.finished for r in rs if r.evals()[1].size)
-    seeds = f"{scores.size} ({unfinished} unfinished)" if unfinished else str(scores.size)
+    seeds = f"{finals.size} ({unfinished} unfinished)" if unfinished else str(finals.size)
     rows.append([task, variant, seeds, *row])
   return header, rows
 
@@ -352,8 +353,10 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
     notes += (f" {len(unfinished)} run(s) not finished; their final return is their latest "
               "evaluation (marked with a dot in the figures).")
   tables = [
-      (f"Final return, and the mean of each run's last {LATE_EVALS} evaluations (mean over "
-       "seeds, 95 % bootstrap CI)", final_return_table(runs, seed)),
+      (f"Final return, the mean of each run's last {LATE_EVALS} evaluations, and the late fall "
+       "(how far a run fell back between neighbouring evaluations, on average over its second "
+       "half, on its own grid; mean over seeds, 95 % bootstrap CI)",
+       final_return_table(runs, seed)),
       ("Return at fixed wall-clock (mean over seeds, 95 % bootstrap CI)",
        return_at_time_table(runs, seed)),
       ("Time to reach return threshold (mean-over-seeds curve)", threshold_table(runs, thr)),

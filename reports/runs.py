@@ -12,7 +12,7 @@ import numpy as np
 
 from harness.logs import (CONFIG, META, METRICS, LogFormatError, find_run_dirs, read_json,
                           read_metrics)
-from reports.stats import interpolate
+from reports.stats import interpolate, mean_fall
 
 X_KEYS = ("wall_clock_s", "actor_steps")
 X_LABELS = {"wall_clock_s": "wall-clock time (s)", "actor_steps": "actor steps"}
@@ -145,6 +145,19 @@ def group_by(runs: Iterable[Run], *keys: str) -> dict[tuple, list[Run]]:
   for r in runs:
     groups.setdefault(tuple(getattr(r, k) for k in keys), []).append(r)
   return dict(sorted(groups.items(), key=lambda kv: tuple(map(str, kv[0]))))
+
+
+def late_falls(runs: Iterable[Run]) -> np.ndarray:
+  """Each run's ``stats.mean_fall`` over its evaluations in the second half of its actor
+  steps (from half its last evaluation's on), where a learner that has found the task should
+  hold it; runs with fewer than two evaluations there are left out."""
+  out = []
+  for r in runs:
+    x, y = r.evals("actor_steps")
+    late = y[x >= x[-1] / 2] if x.size else y
+    if late.size > 1:
+      out.append(mean_fall(late))
+  return np.array(out, float)
 
 
 def final_returns(runs: Iterable[Run], last: int = 1) -> np.ndarray:

@@ -236,6 +236,20 @@ def point_before_crossing(x, y, threshold: float) -> float:
   return float(np.asarray(x, float)[i - 1]) if i else float("nan")
 
 
+def mean_fall(y) -> float:
+  """How far a curve falls back from one point to the next, on average over its neighbouring
+  pairs: ``mean max(0, y_tm1 - y_t)``. A learner that holds or improves scores 0 however fast
+  it climbs; one whose deterministic snapshots swing about a level scores about half the
+  swing (session 26's measure, without the climb). It grows with the spacing of the
+  evaluations, so compare it on one grid. NaN for fewer than two points.
+
+  >>> mean_fall([100, 300, 200, 200])
+  33.333333333333336
+  """
+  y = np.asarray(y, float)
+  return float(np.maximum(y[:-1] - y[1:], 0.0).mean()) if y.size > 1 else float("nan")
+
+
 def held_from(x, y, threshold: float) -> float:
   """The first ``x`` from which ``y >= threshold`` at every point through the last: where a
   curve that swings about the threshold settled above it. NaN if its last point is below.

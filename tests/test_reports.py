@@ -13,7 +13,7 @@ import pytest
 from harness.logs import LogFormatError, append_jsonl, read_json, write_json_atomic
 from reports import check, figures, report, stats
 from reports import runs as runs_lib
-from reports.runs import Run, final_returns, load_runs, return_at_budget
+from reports.runs import Run, final_returns, late_falls, load_runs, return_at_budget
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
 
@@ -254,6 +254,21 @@ def test_threshold_table_says_where_a_swinging_curve_held(tmp_path):
   _, rows = report.threshold_table(load_runs([tmp_path]), {"cartpole_swingup": 800.0})
   cells = {r[1]: r[3:6] for r in rows}
   assert cells == {"swing": ["10.0", "–", "30.0"], "fell": ["20.0", "10.0", "–"]}
+
+
+def test_mean_fall_and_late_falls_by_hand(tmp_path):
+  assert stats.mean_fall([100, 300, 200, 200]) == 100.0 / 3  # falls 0, 100, 0
+  assert stats.mean_fall([100, 500, 900]) == 0.0  # a climb, however steep, is no fall
+  assert np.isnan(stats.mean_fall([5.0]))
+  # Evaluations at 50 k .. 200 k steps: the second half (from 100 k) is 900, 500, 800, which
+  # falls 400 and then climbs; one whose second half holds a single point is left out.
+  make_run(tmp_path, "a", returns=(100.0, 900.0, 500.0, 800.0))
+  make_run(tmp_path, "b", seed=1, returns=(100.0, 800.0, 800.0, 800.0))
+  make_run(tmp_path, "c", seed=2, returns=(300.0,))
+  np.testing.assert_allclose(late_falls(load_runs([tmp_path])), [200.0, 0.0])
+  header, rows = report.final_return_table(load_runs([tmp_path]))
+  assert header[7] == "late fall" and rows[0][7] == "100.0"  # seeds a and b; c has no pair
+  assert rows[0][2] == "3"  # c still counts for the returns
 
 
 def test_held_from():
