@@ -485,7 +485,15 @@ case $part in
           "${B4096_LR1E3[@]}"
         EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 260 d4pg_b4096_lr1e-3_r4m \
           "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a, s42b, s7s, s9s)"; exit 2 ;;
+  # s42c: Polyak-averaged targets (tau 0.005 per update, Brax SAC's), not a copy every 100
+  # updates, on the same two tasks: on the CPU they damped the swing and learned slower (s26,
+  # Adam 3e-4); at 1e-3 and 8 updates per iteration a hard copy moves the critic's target far.
+  # Its base runs are s42a's and s42b's: run it on the machine that ran them.
+  s42c) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_polyak \
+          "${B4096_LR1E3[@]}" --target-polyak 0.005
+        EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 260 d4pg_b4096_lr1e-3_polyak \
+          "${B4096_LR1E3[@]}" --target-polyak 0.005 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
