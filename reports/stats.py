@@ -243,8 +243,8 @@ def mean_fall(y) -> float:
   swing (session 26's measure, without the climb). It grows with the spacing of the
   evaluations, so compare it on one grid. NaN for fewer than two points.
 
-  >>> mean_fall([100, 300, 200, 200])
-  33.333333333333336
+  >>> mean_fall([100, 300, 200, 200, 100])  # falls 0, 100, 0, 100
+  50.0
   """
   y = np.asarray(y, float)
   return float(np.maximum(y[:-1] - y[1:], 0.0).mean()) if y.size > 1 else float("nan")
