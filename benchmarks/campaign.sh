@@ -497,6 +497,30 @@ case $part in
   # pair (session 43's short lease), on the machine that ran s42a.
   s43a) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_polyak \
           "${B4096_LR1E3[@]}" --target-polyak 0.005 ;;
+  # s43b-s43d: the 4e6 table on the other three tasks, each beside its 1e6 base on the same
+  # machine. On cartpole_swingup it cut D4PG's late fall from 83 to 12 and on finger_turn_hard
+  # brought 700 from 60 s to 45 s, held (s43, H100): is it the suite's setting at K = 1 024?
+  # s43b first on a fresh machine (its first limit allows for the first compile).
+  s43b) EVAL_EVERY=400000 train d4pg walker_walk 1.0 290 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
+        EVAL_EVERY=400000 train d4pg walker_walk 1.0 240 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
+  s43c) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
+        EVAL_EVERY=400000 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
+  s43d) EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3 \
+          "${B4096_LR1E3[@]}"
+        EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
+  # s43e: Brax PPO and SAC on finger_turn_hard on an H100, beside s43's D4PG there (the only
+  # anchors of the task ran on H200s, s40-s41).
+  s43e) anchor ppo finger_turn_hard 1.0 220
+        anchor sac finger_turn_hard 1.0 260 ;;
+  # s43f: seeds 3-5 of s42a's pair, so that each cartpole_swingup cell has six: one of s43's
+  # three 4e6 seeds sat under 250 for 54 s, the table's or chance. Not a machine's first call.
+  s43f) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3 \
+          "${B4096_LR1E3[@]}" --seed 3
+        EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 --seed 3 ;;
   # s42d, s42e: issue 7's PPO rate target, one seed each in one call as s32b, on
   # acrobot_swingup and cheetah_run: s42's 3-seed runs shared their card (651 k and 372 k env
   # steps/s per seed against Brax PPO's 777 k and 736 k on other H200s). Our PPO compiled in
@@ -505,7 +529,7 @@ case $part in
         anchor ppo acrobot_swingup 0.5 150 ;;
   s42e) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 200 ppo_1seed
         anchor ppo cheetah_run 0.5 200 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
