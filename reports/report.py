@@ -143,10 +143,11 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
   from which the curve stayed at or above the threshold through its last (``stats.held_from``;
   "–" where it ended below): where it sits well after the first crossing, the seeds reached
   the threshold and fell back. "seeds reached" counts the runs that reached it on their own,
-  to show the spread the mean hides.
+  and "per seed" gives each run's first crossing and held-from in seconds, in seed order, to
+  show the spread the mean hides (a mean curve that crosses late can hide one slow seed).
   """
   header = ["task", "variant", "threshold", "wall-clock s", "eval before s", "held from s",
-            "actor steps", "seeds reached"]
+            "actor steps", "seeds reached", "per seed: first / held s"]
   rows = []
   for (task, variant), rs in group_by(runs, "task", "variant").items():
     if task not in thresholds:
@@ -155,9 +156,13 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
     wall = mean_curve(rs, "wall_clock_s")
     t, before = stats.first_crossing(*wall, thr), stats.point_before_crossing(*wall, thr)
     s = stats.first_crossing(*mean_curve(rs, "actor_steps"), thr)
-    reached = sum(math.isfinite(stats.first_crossing(*r.evals(), thr)) for r in rs)
+    per_seed = [(stats.first_crossing(*r.evals("wall_clock_s"), thr),
+                 stats.held_from(*r.evals("wall_clock_s"), thr))
+                for r in sorted(rs, key=lambda r: r.seed)]
+    reached = sum(math.isfinite(first) for first, _ in per_seed)
     rows.append([task, variant, _num(thr, 0), _num(t), _num(before),
-                 _num(stats.held_from(*wall, thr)), _num(s, 0), f"{reached}/{len(rs)}"])
+                 _num(stats.held_from(*wall, thr)), _num(s, 0), f"{reached}/{len(rs)}",
+                 ", ".join(f"{_num(first)} / {_num(held)}" for first, held in per_seed)])
   return header, rows
 
 

@@ -240,10 +240,12 @@ def test_threshold_table(runs_root):
   _, rows = report.threshold_table(runs, report.DEFAULT_THRESHOLDS)
   d4pg = next(r for r in rows if r[:2] == ["cartpole_swingup", "d4pg"])
   # Mean curve: 100, 500, 800 at 10, 20, 30 s -> reaches 800 at 30 s, crossing after the
-  # evaluation at 20 s; seeds 1 and 2 reach it.
-  assert d4pg[3:] == ["30.0", "20.0", "30.0", "150000", "2/3"]
+  # evaluation at 20 s; seeds 1 and 2 reach it at 30 s, their last, seed 0 (700) never.
+  assert d4pg[3:] == ["30.0", "20.0", "30.0", "150000", "2/3",
+                      "– / –, 30.0 / 30.0, 30.0 / 30.0"]
   walker = next(r for r in rows if r[0] == "walker_walk")
-  assert walker[3:] == ["20.0", "10.0", "20.0", "100000", "3/3"]
+  assert walker[3:] == ["20.0", "10.0", "20.0", "100000", "3/3",
+                        "20.0 / 20.0, 20.0 / 20.0, 20.0 / 20.0"]
 
 
 def test_threshold_table_says_where_a_swinging_curve_held(tmp_path):
@@ -252,8 +254,9 @@ def test_threshold_table_says_where_a_swinging_curve_held(tmp_path):
   make_run(tmp_path, "swing", variant="swing", returns=(900.0, 100.0, 850.0, 900.0))
   make_run(tmp_path, "fell", variant="fell", returns=(100.0, 900.0, 700.0))
   _, rows = report.threshold_table(load_runs([tmp_path]), {"cartpole_swingup": 800.0})
-  cells = {r[1]: r[3:6] for r in rows}
-  assert cells == {"swing": ["10.0", "–", "30.0"], "fell": ["20.0", "10.0", "–"]}
+  cells = {r[1]: r[3:6] + r[8:] for r in rows}
+  assert cells == {"swing": ["10.0", "–", "30.0", "10.0 / 30.0"],
+                   "fell": ["20.0", "10.0", "–", "20.0 / –"]}
 
 
 def test_mean_fall_and_late_falls_by_hand(tmp_path):

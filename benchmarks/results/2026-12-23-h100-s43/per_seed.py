@@ -3,8 +3,8 @@
 Run from this folder: ``python per_seed.py > per_seed.txt`` (the repository root on
 ``PYTHONPATH``, or the project installed). Each seed's first crossing of its task's threshold
 and the evaluation from which it held it (``reports.stats``), its evaluations as
-``wall-clock s: return``, and each seed's return at the last env-step count that every run of
-its task reached.
+``wall-clock s: return``, and its return at its last evaluation within the fewest env steps
+any run of its task reached.
 """
 import math
 
