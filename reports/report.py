@@ -156,9 +156,8 @@ def threshold_table(runs: Sequence[Run], thresholds: Mapping[str, float]) -> Tab
     wall = mean_curve(rs, "wall_clock_s")
     t, before = stats.first_crossing(*wall, thr), stats.point_before_crossing(*wall, thr)
     s = stats.first_crossing(*mean_curve(rs, "actor_steps"), thr)
-    per_seed = [(stats.first_crossing(*r.evals("wall_clock_s"), thr),
-                 stats.held_from(*r.evals("wall_clock_s"), thr))
-                for r in sorted(rs, key=lambda r: r.seed)]
+    per_seed = [(stats.first_crossing(x, y, thr), stats.held_from(x, y, thr))
+                for x, y in (r.evals("wall_clock_s") for r in sorted(rs, key=lambda r: r.seed))]
     reached = sum(math.isfinite(first) for first, _ in per_seed)
     rows.append([task, variant, _num(thr, 0), _num(t), _num(before),
                  _num(stats.held_from(*wall, thr)), _num(s, 0), f"{reached}/{len(rs)}",
