@@ -8,7 +8,8 @@
 2. One learner step split into its parts at each batch size (``--breakdown``): prioritized
    sampling, the N-step gather, the network update, the whole step; the binary search of
    the sampler rolled (a device loop) against unrolled; and the sampler with the search it
-   had before session 36 (``sample_count_search``), for what ``replay._first_above`` costs.
+   had before session 36 (``sample_count_search``), for what ``replay._first_above`` costs;
+   the draw alone in 2, 3 and 4 levels (``draw_levels_n``, ``replay.DRAW_LEVELS``).
 3. The full training iteration at K parallel envs, split into acting (``_act``: simulation,
    the policy, noise, replay insertion), learning (``_learn``: sampling, updates, priority
    writes) and the rest (full - act - learn), at each K and loop batch size. The parts are
@@ -241,9 +242,15 @@ def breakdown(task, backend, batch, updates, replay_size, num_envs) -> dict:
       return jnp.searchsorted(cdf, jax.random.uniform(key, (batch,)) * cdf[-1], method=method)
     return draw
 
+  def nested(levels):
+    def draw(replay, key):
+      return replay_lib._nested_draw(replay.priority.reshape(-1) ** alpha, key, batch, levels)[0]
+    return draw
+
   sample = lambda rp, k: replay_lib.sample_indices(rp, k, batch, cfg.n_step, alpha, beta)[0]
   parts = {
       "sample": sample,
+      **{f"draw_levels_{n}": nested(n) for n in (2, 3, 4)},
       "sample_count_search": _with_search(_count_search, sample),
       "sample_uniform": lambda rp, k: replay_lib.sample_indices(
           rp, k, batch, cfg.n_step, 0.0, 0.0)[0],

@@ -431,12 +431,13 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   assert all(r["kernels"] > 0 for r in rows if r["part"].endswith("_trace"))
   assert breakdown["step_kernels"] > 0
   assert all(breakdown[f"{k}_ms"] > 0
-             for k in ("sample", "sample_count_search", "gather", "update", "step"))
+             for k in ("sample", "sample_count_search", "draw_levels_2", "draw_levels_3",
+                       "draw_levels_4", "gather", "update", "step"))
 
 
 def test_the_breakdown_traces_the_sampler_with_the_search_it_is_given():
   """``sample_count_search`` must time the old search, not the library's: the swap holds
-  while the jitted draw traces (both levels of the draw call it) and is undone after."""
+  while the jitted draw traces (every level of the draw calls it) and is undone after."""
   from algorithms.d4pg import replay
   table = replay.init(8, 2, 1, 1)
   table = replay.insert(table, obs=jnp.zeros((4, 2, 1)), action=jnp.zeros((4, 2, 1)),
@@ -452,7 +453,7 @@ def test_the_breakdown_traces_the_sampler_with_the_search_it_is_given():
   draw = jax.jit(bench_learner._with_search(
       spy, lambda rp, k: replay.sample_indices(rp, k, 5, 1, 0.6, 1.0)[0]))
   idx = draw(table, jax.random.PRNGKey(0))
-  assert len(seen) == 2 and idx.shape == (5,)
+  assert len(seen) == replay.DRAW_LEVELS and idx.shape == (5,)
   assert replay._first_above is library
 
 

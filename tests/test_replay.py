@@ -275,17 +275,29 @@ def test_inverse_cdf_never_draws_a_zero_run_inside_xlas_cumsum():
     assert np.all(w[idx] > 0), (start, sorted(set(idx.tolist())))
 
 
-def test_two_level_draw_matches_p_over_blocks_of_unequal_mass(draw):
-  """R = 50 items in blocks of 8 (the last one padded): frequencies are p / sum p."""
+@pytest.mark.parametrize("levels, sizes", [(1, "50 items, flat"), (2, "7 blocks of 8"),
+                                            (3, "4 chunks of 4 blocks of 4"),
+                                            (4, "1 chunk of 4 x 4 x 4")])
+def test_nested_draw_matches_p_over_groups_of_unequal_mass(draw, levels, sizes):
+  """R = 50 items (the last group padded), any number of levels: frequencies are p / sum p."""
   p = np.zeros(50, np.float32)
   p[[0, 7, 8, 30, 49]] = [1.0, 3.0, 0.5, 2.0, 4.5]
-  idx, total = jax.jit(replay._two_level_draw, static_argnums=2)(
-      jnp.asarray(p), jax.random.PRNGKey(5), _DRAWS)
+  idx, total = jax.jit(replay._nested_draw, static_argnums=(2, 3))(
+      jnp.asarray(p), jax.random.PRNGKey(5), _DRAWS, levels)
   assert float(total) == pytest.approx(11.0)
   counts = np.bincount(np.asarray(idx), minlength=50)
-  assert counts[p == 0].sum() == 0
+  assert counts[p == 0].sum() == 0, sizes
   _, p_value = scipy.stats.chisquare(counts[p > 0], _DRAWS * p[p > 0] / p.sum())
-  assert p_value > 1e-3, counts[p > 0]
+  assert p_value > 1e-3, (sizes, counts[p > 0])
+
+
+def test_nested_draw_finds_a_lone_item_at_every_level_count():
+  """All mass on item 1 000 of R = 5 000: every level's search must land on its group."""
+  p = np.zeros(5000, np.float32)
+  p[1000] = 2.0
+  for levels in (1, 2, 3, 4):
+    idx, total = replay._nested_draw(jnp.asarray(p), jax.random.PRNGKey(0), 8, levels)
+    assert np.asarray(idx).tolist() == [1000] * 8 and float(total) == 2.0, levels
 
 
 def test_importance_weights_by_hand(draw):

@@ -27,6 +27,11 @@ import jax
 import jax.numpy as jnp
 from jax.sharding import PartitionSpec as P
 
+DRAW_LEVELS = 3
+"""Levels of the prioritized draw (``_nested_draw``). Three cut a batch-4096 draw on a table
+of 1e6 to an eighth of two levels' time on the CPU (benchmarks/results/2026-12-23-cpu-s44/);
+four gain little more there and lose at 4e6."""
+
 MIN_PRIORITY = 1e-6
 """The default least priority (``D4PGConfig.priority_floor``): keeps an item whose TD error
 is 0 sampleable."""
@@ -115,16 +120,17 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
                    axis_name: str | None = None) -> tuple[jax.Array, jax.Array]:
   """Draws flat item indices with P(i) = p_i^alpha / sum p^alpha; returns (indices, weights).
 
-  Inverse-CDF sampling in two levels (``_two_level_draw``): a block of about sqrt(R) items
-  with probability proportional to its mass, then an item inside it. That is O(R) per draw of
-  the whole batch, with no loop: on an accelerator it costs less than a sum tree's log R
-  dependent gathers at R = 1e6. One float32 cumulative sum over all R items would round
+  Inverse-CDF sampling in ``DRAW_LEVELS`` levels (``_nested_draw``): a chunk of the table
+  with probability proportional to its mass, then a block inside it, then an item inside
+  that, each level ~R^(1/3) wide. A draw of the whole batch is one O(R) pass for the chunk and
+  block sums plus O(B R^(1/3)), with no loop: on an accelerator it costs less than a sum
+  tree's log R dependent gathers. One float32 cumulative sum over all R items would round
   each item's share to a step of ~6e-8 of the total, so the rate of an item below that step
-  would be off by up to half a step; two levels keep every sum to ~sqrt(R) terms. (The
-  search is one pass of comparisons over each block (``_first_above``), not
-  ``jnp.searchsorted``, whose default is a device loop of log2 R launches.) alpha = 0
-  (uniform replay) skips all of it: every weight is 1 and the sampleable items are a
-  contiguous run of rows (``_sample_uniform``).
+  would be off by up to half a step; nesting keeps every sum to ~R^(1/3) terms. (The search
+  is one pass of comparisons over each level (``_first_above``), not ``jnp.searchsorted``,
+  whose default is a device loop of log2 R launches.) alpha = 0 (uniform replay) skips all of
+  it: every weight is 1 and the sampleable items are a contiguous run of rows
+  (``_sample_uniform``).
 
   With ``axis_name`` the table is shard d of D equal shards and ``batch_size`` is this
   shard's B / D: sampling is stratified. Item i of shard d is drawn with P_d(i) = p_i^alpha /
@@ -141,7 +147,7 @@ def sample_indices(replay: Replay, key: jax.Array, batch_size: int, n_step: int,
     return _sample_uniform(replay, key, batch_size, n_step)
   mask = sampleable(replay, n_step).reshape(-1)
   p = jnp.where(mask, replay.priority.reshape(-1) ** alpha, 0.0)
-  idx, total = _two_level_draw(p, key, batch_size)
+  idx, total = _nested_draw(p, key, batch_size)
   prob = p[idx] / total
   w = (num_sampleable(replay, n_step) * prob) ** (-beta)
   w_max = jnp.max(w)
@@ -183,23 +189,36 @@ def effective_sample_fraction(weight_sum: jax.Array, weight_sq_sum: jax.Array,
   return jnp.square(weight_sum) / (batch_size * weight_sq_sum)
 
 
-def _two_level_draw(p: jax.Array, key: jax.Array, batch_size: int) -> tuple[jax.Array, jax.Array]:
+def _nested_draw(p: jax.Array, key: jax.Array, batch_size: int,
+                 levels: int = DRAW_LEVELS) -> tuple[jax.Array, jax.Array]:
   """B indices i with probability p_i / sum p, and sum p, for p >= 0 with some p_i > 0.
 
-  p is cut into blocks of L ~ sqrt(R) items (zero-padded). A block b is drawn with
-  probability S_b / sum S (S_b its sum), then an item of b with probability p_i / S_b from an
-  independent uniform: the product is p_i / sum p. Each cumulative sum spans at most
-  ~sqrt(R) terms, so float32 rounding stays negligible.
+  p (zero-padded) is viewed as an array [C, L, ..., L] of ``levels`` axes, L the power of two
+  at or above R^(1/levels): each index of an axis names a group of items, of mass the sum
+  below it. Level by level, a group is drawn with probability its mass over its parent's,
+  each from an independent uniform; the product telescopes to p_i / sum p. A level's search
+  spans C or L groups, so a batch costs O(B (C + (levels - 1) L)) besides the sums' O(R),
+  and every cumulative sum has few enough terms that float32 rounding stays negligible.
+
+  >>> p = jnp.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # all mass on item 1
+  >>> idx, total = _nested_draw(p, jax.random.PRNGKey(0), 4)
+  >>> idx.tolist(), float(total)
+  ([1, 1, 1, 1], 1.0)
   """
   n = p.shape[0]
-  size = 1 << max(0, math.ceil(math.log2(math.sqrt(n))))
-  blocks = -(-n // size)
-  p_blocks = jnp.pad(p, (0, blocks * size - n)).reshape(blocks, size)
-  block_sums = p_blocks.sum(1)
-  k_block, k_item = jax.random.split(key)
-  block = _inverse_cdf(block_sums, jax.random.uniform(k_block, (batch_size,)))
-  item = _inverse_cdf(p_blocks[block], jax.random.uniform(k_item, (batch_size,)))
-  return block * size + item, block_sums.sum()
+  size = 1 << max(0, math.ceil(math.log2(max(n, 1)) / levels))
+  leading = -(-n // size ** (levels - 1))
+  mass = jnp.pad(p, (0, leading * size ** (levels - 1) - n))
+  sums = [mass.reshape((leading,) + (size,) * (levels - 1))]  # sums[l]: [C] + [L] * l
+  for _ in range(levels - 1):
+    sums.insert(0, sums[0].sum(-1))
+  path = ()
+  for level_sums, k in zip(sums, jax.random.split(key, levels)):
+    path += (_inverse_cdf(level_sums[path], jax.random.uniform(k, (batch_size,))),)
+  flat = path[0]
+  for i in path[1:]:
+    flat = flat * size + i
+  return flat, sums[0].sum()
 
 
 def _inverse_cdf(weights: jax.Array, u: jax.Array) -> jax.Array:
