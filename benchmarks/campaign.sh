@@ -521,6 +521,14 @@ case $part in
           "${B4096_LR1E3[@]}" --seed 3
         EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_r4m \
           "${B4096_LR1E3[@]}" --replay-size 4000000 --seed 3 ;;
+  # s44a: the prioritized draw in three levels (session 44) on a GPU: bench_learner's breakdown
+  # times 2, 3 and 4 levels beside the learner's updates/s, prioritized and uniform, at the
+  # paper's batch and the suite's, on the 1e6 table and on s43's 4e6.
+  s44a) for size in 1000000 4000000; do
+          timeout 170 python -m benchmarks.bench_learner --batch-sizes 256 4096 --breakdown \
+            --skip-loop --updates 200 --replay-size "$size" --out "$out/breakdown_r$size.json" \
+            2> "$out/breakdown_r$size.log"
+        done ;;
   # s42d, s42e: issue 7's PPO rate target, one seed each in one call as s32b, on
   # acrobot_swingup and cheetah_run: s42's 3-seed runs shared their card (651 k and 372 k env
   # steps/s per seed against Brax PPO's 777 k and 736 k on other H200s). Our PPO compiled in
@@ -529,7 +537,7 @@ case $part in
         anchor ppo acrobot_swingup 0.5 150 ;;
   s42e) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 200 ppo_1seed
         anchor ppo cheetah_run 0.5 200 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
