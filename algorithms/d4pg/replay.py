@@ -28,9 +28,10 @@ import jax.numpy as jnp
 from jax.sharding import PartitionSpec as P
 
 DRAW_LEVELS = 3
-"""Levels of the prioritized draw (``_nested_draw``). Three cut a batch-4096 draw on a table
-of 1e6 to an eighth of two levels' time on the CPU (benchmarks/results/2026-12-23-cpu-s44/);
-four gain little more there and lose at 4e6."""
+"""Levels of the prioritized draw (``_nested_draw``). On an H200 three took 0.63x two levels'
+time at batch 4096 on a table of 1e6 (44 against 70 µs of a 693 µs step) and 0.82x at batch
+256; four gain 4 µs more at 4096 and lose 5 µs at 256, where each level's kernels cost more
+than its search (benchmarks/results/2026-12-23-h200-s44/)."""
 
 MIN_PRIORITY = 1e-6
 """The default least priority (``D4PGConfig.priority_floor``): keeps an item whose TD error
