@@ -1,8 +1,9 @@
 """``report RUNS... -o OUT``: tables, figures and a self-contained HTML page from run logs.
 
 Reads run directories only (never writes into them) and writes into OUT:
-``index.html`` (figures embedded as base64 PNG, no network), ``summary.md``, and every figure
-as PNG and SVG.
+``index.html`` (figures embedded as base64 PNG, no network), ``summary.md``, every figure
+as PNG and SVG, and ``evaluations.csv``: every evaluation of every run, one per row, for
+plots and statistics of one's own.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import argparse
 import base64
 import collections
+import csv
 import html
 import math
 import os
@@ -293,6 +295,26 @@ def aggregate_table(scores: Mapping[str, Mapping[str, np.ndarray]], seed: int = 
 
 # --- rendering -------------------------------------------------------------------------------
 
+EVALUATION_COLUMNS = ("task", "variant", "algo", "seed", "backend", "device", "machine", "run",
+                      "actor_steps", "wall_clock_s", "eval_return_mean", "eval_return_std")
+"""``evaluations.csv``'s columns: a run's identity, then one evaluation line of its log."""
+
+
+def write_evaluations(runs: Sequence[Run], path: os.PathLike) -> None:
+  """Every evaluation line of every run as a long-format CSV row (``EVALUATION_COLUMNS``), in
+  the runs' order and each log's order; a value a log does not have is left empty."""
+  with open(path, "w", newline="") as f:
+    out = csv.writer(f)
+    out.writerow(EVALUATION_COLUMNS)
+    for r in runs:
+      identity = (r.task, r.variant, r.algo, r.seed, r.backend, r.device, r.machine or "",
+                  r.path.name)
+      for m in r.metrics:
+        if m.get("eval_return_mean") is not None:
+          out.writerow(identity + tuple("" if m.get(k) is None else m[k]
+                                        for k in EVALUATION_COLUMNS[len(identity):]))
+
+
 def table_markdown(table: Table) -> str:
   header, rows = table
   esc = lambda s: str(s).replace("|", "\\|")
@@ -332,7 +354,8 @@ def _html_page(sections: list[tuple[str, str]], figs: list[tuple[str, pathlib.Pa
 
 def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
                  thresholds: Mapping[str, float] | None = None, seed: int = 0) -> pathlib.Path:
-  """Writes OUT/index.html, OUT/summary.md and the figures; returns the index.html path.
+  """Writes OUT/index.html, OUT/summary.md, the figures and OUT/evaluations.csv; returns the
+  index.html path.
 
   ``thresholds`` (task -> return) are added to, and override, ``DEFAULT_THRESHOLDS``.
   Raises ``LogFormatError`` on empty input, a root with no runs or a malformed metrics line.
@@ -379,6 +402,8 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
   for title, table in tables:
     md += [f"## {title}", "", table_markdown(table), ""]
   md += ["## Figures", ""] + [f"- {name}: `{name}.png`, `{name}.svg`" for name, _ in pngs]
+  write_evaluations(runs, out / "evaluations.csv")
+  md += ["", "Every evaluation of every run: `evaluations.csv`."]
   (out / "summary.md").write_text("\n".join(md) + "\n")
 
   sections = [("Notes", f'<p class="note">{html.escape(notes)}</p>')]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import pathlib
 import subprocess
@@ -450,6 +451,8 @@ def test_report_outputs(built):
   assert built.name == "index.html" and built.stat().st_size > 1000
   summary = (out / "summary.md").read_text()
   assert summary.startswith("# d4pg-bench report")
+  assert "`evaluations.csv`" in summary
+  assert (out / "evaluations.csv").read_text().startswith(",".join(report.EVALUATION_COLUMNS))
   assert "## Aggregates over tasks (normalised mean of each run's last 3 evaluations)" in summary
   for name in ("returns_vs_wall_clock_s", "returns_vs_actor_steps", "critic_comparison",
                "performance_profile"):
@@ -460,6 +463,33 @@ def test_report_outputs(built):
   assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
   assert "data:image/png;base64," in text
   assert "http://" not in text and "https://" not in text
+
+
+def test_evaluations_csv_has_every_evaluation_of_every_run(tmp_path):
+  """Two runs of 3 evaluations each: 6 rows in log order, each with its run's identity; the
+  training lines between evaluations are not rows, and a missing std is an empty cell."""
+  make_run(tmp_path / "runs", "a", seed=1, device="NVIDIA H200", meta={"device_uuids": ["G1"]})
+  b = make_run(tmp_path / "runs", "b", task="walker_walk", variant="d4pg_r4m",
+               returns=(250.0, 950.0), steps_per_eval=400_000, secs_per_eval=7.5)
+  append_jsonl(b / "metrics.jsonl", {"actor_steps": 1_200_000, "learner_steps": None,
+                                     "wall_clock_s": 22.5, "eval_return_mean": 960.0})
+  report.write_evaluations(load_runs([tmp_path / "runs"]), tmp_path / "e.csv")
+  with open(tmp_path / "e.csv", newline="") as f:
+    rows = list(csv.DictReader(f))
+  assert list(rows[0]) == list(report.EVALUATION_COLUMNS)
+  got = [(r["run"], r["task"], r["variant"], r["seed"], r["device"], r["machine"],
+          r["actor_steps"], r["wall_clock_s"], r["eval_return_mean"], r["eval_return_std"])
+         for r in rows]
+  assert got == [
+      ("a", "cartpole_swingup", "d4pg", "1", "NVIDIA H200", "G1", "50000", "10.0", "100.0", "1.0"),
+      ("a", "cartpole_swingup", "d4pg", "1", "NVIDIA H200", "G1", "100000", "20.0", "400.0",
+       "1.0"),
+      ("a", "cartpole_swingup", "d4pg", "1", "NVIDIA H200", "G1", "150000", "30.0", "800.0",
+       "1.0"),
+      ("b", "walker_walk", "d4pg_r4m", "0", "cpu", "", "400000", "7.5", "250.0", "1.0"),
+      ("b", "walker_walk", "d4pg_r4m", "0", "cpu", "", "800000", "15.0", "950.0", "1.0"),
+      ("b", "walker_walk", "d4pg_r4m", "0", "cpu", "", "1200000", "22.5", "960.0", ""),
+  ]
 
 
 def test_report_main(runs_root, tmp_path, capsys):
