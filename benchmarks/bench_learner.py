@@ -6,10 +6,11 @@
    how busy the device was: an update launch-bound on small kernels leaves it idle between
    them.
 2. One learner step split into its parts at each batch size (``--breakdown``): prioritized
-   sampling, the N-step gather, the network update, the whole step; the binary search of
-   the sampler rolled (a device loop) against unrolled; and the sampler with the search it
-   had before session 36 (``sample_count_search``), for what ``replay._first_above`` costs;
-   the draw alone in 2, 3 and 4 levels (``draw_levels_n``, ``replay.DRAW_LEVELS``).
+   sampling, the N-step gather, the network update, the whole step; the sampler with the
+   search it had before session 36 (``sample_count_search``), for what
+   ``replay._first_above`` costs; the draw alone in 2, 3 and 4 levels (``draw_levels_n``,
+   ``replay.DRAW_LEVELS``). (The single-cumsum ``searchsorted`` draws of session 6, rolled and
+   unrolled, are gone: s38 and s44 measured them at 0.28-0.36 and 0.03-0.06 ms.)
 3. The full training iteration at K parallel envs, split into acting (``_act``: simulation,
    the policy, noise, replay insertion), learning (``_learn``: sampling, updates, priority
    writes) and the rest (full - act - learn), at each K and loop batch size. The parts are
@@ -236,12 +237,6 @@ def breakdown(task, backend, batch, updates, replay_size, num_envs) -> dict:
       return jax.lax.scan(body, replay, keys)[0]
     return run
 
-  def search(method):
-    def draw(replay, key):
-      cdf = jnp.cumsum(replay.priority.reshape(-1))
-      return jnp.searchsorted(cdf, jax.random.uniform(key, (batch,)) * cdf[-1], method=method)
-    return draw
-
   def nested(levels):
     def draw(replay, key):
       return replay_lib._nested_draw(replay.priority.reshape(-1) ** alpha, key, batch, levels)[0]
@@ -254,8 +249,6 @@ def breakdown(task, backend, batch, updates, replay_size, num_envs) -> dict:
       "sample_count_search": _with_search(_count_search, sample),
       "sample_uniform": lambda rp, k: replay_lib.sample_indices(
           rp, k, batch, cfg.n_step, 0.0, 0.0)[0],
-      "search_rolled": search("scan"),
-      "search_unrolled": search("scan_unrolled"),
       "priority_write_only": lambda rp, k: jax.random.randint(k, (batch,), 0, replay_size),
   }
   row = {"part": "breakdown", "task": task, "batch": batch, "replay_size": replay_size,
