@@ -309,10 +309,9 @@ def write_evaluations(runs: Sequence[Run], path: os.PathLike) -> None:
     for r in runs:
       identity = (r.task, r.variant, r.algo, r.seed, r.backend, r.device, r.machine or "",
                   r.path.name)
-      for m in r.metrics:
-        if m.get("eval_return_mean") is not None:
-          out.writerow(identity + tuple("" if m.get(k) is None else m[k]
-                                        for k in EVALUATION_COLUMNS[len(identity):]))
+      for m in r.eval_lines:
+        out.writerow(identity + tuple("" if m.get(k) is None else m[k]
+                                      for k in EVALUATION_COLUMNS[len(identity):]))
 
 
 def table_markdown(table: Table) -> str:
@@ -402,9 +401,9 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
   for title, table in tables:
     md += [f"## {title}", "", table_markdown(table), ""]
   md += ["## Figures", ""] + [f"- {name}: `{name}.png`, `{name}.svg`" for name, _ in pngs]
-  write_evaluations(runs, out / "evaluations.csv")
   md += ["", "Every evaluation of every run: `evaluations.csv`."]
   (out / "summary.md").write_text("\n".join(md) + "\n")
+  write_evaluations(runs, out / "evaluations.csv")
 
   sections = [("Notes", f'<p class="note">{html.escape(notes)}</p>')]
   sections += [(title, table_html(table)) for title, table in tables]

@@ -92,10 +92,15 @@ class Run:
     b = self.config.get("benchmark")
     return None if b is None else str(b)
 
+  @property
+  def eval_lines(self) -> list[dict[str, Any]]:
+    """The metrics lines that carry an evaluation, in log order."""
+    return [m for m in self.metrics if m.get("eval_return_mean") is not None]
+
   def evals(self, x_key: str = "wall_clock_s") -> tuple[np.ndarray, np.ndarray]:
     """(x, eval_return_mean) of the evaluation lines, in log order."""
-    rows = [(m[x_key], m["eval_return_mean"]) for m in self.metrics
-            if m.get("eval_return_mean") is not None and m.get(x_key) is not None]
+    rows = [(m[x_key], m["eval_return_mean"]) for m in self.eval_lines
+            if m.get(x_key) is not None]
     if not rows:
       return np.zeros(0), np.zeros(0)
     x, y = np.array(rows, float).T
