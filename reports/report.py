@@ -17,7 +17,7 @@ import math
 import os
 import pathlib
 import sys
-from typing import Mapping, Sequence
+from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
@@ -71,6 +71,11 @@ def _bound(x: float) -> str:
 
 def _distinct(values) -> str:
   return ", ".join(sorted({str(v) for v in values}))
+
+
+def _seeds_cell(sizes: Mapping[pathlib.Path, int | None], runs: Sequence[Run]) -> str:
+  """The seeds per program of a cell's runs (``program_seeds``), "?" where a log says none."""
+  return _distinct("?" if sizes[r.path] is None else sizes[r.path] for r in runs)
 
 
 # --- tables ----------------------------------------------------------------------------------
@@ -177,36 +182,52 @@ def anchor_ratio_table(runs: Sequence[Run], thresholds: Mapping[str, float],
   ratio of times is claimed only as far as the evaluations bound it. Across devices a ratio
   says little (machines differ by 10-30 %), so only runs on one device are paired, and
   "machines" counts the GPUs' machines the pair's runs span (``Run.machine``; "?" where a run
-  does not record one): 1 is a ratio measured on one machine. A pair that bounds nothing (0
-  to inf) is left out. Where seeds' grids differ (Brax's, one process per seed), the mean
-  curve interpolates between their evaluations (``mean_curve``), and so do these bounds.
+  does not record one): 1 is a ratio measured on one machine. "seeds / program" gives the
+  variant's and the anchor's (``program_seeds``): seeds vmapped in one program share its card,
+  while an anchor's one seed has it alone, so "1; 1" is the like-for-like pair and "3; 1" puts
+  three seeds' wall-clock against one's. A pair that bounds nothing (0 to inf) is left out.
+  Where seeds' grids differ (Brax's, one process per seed), the mean curve interpolates
+  between their evaluations (``mean_curve``), and so do these bounds.
   """
-  header = ["task", "variant", "anchor", "device", "machines", "wall-clock s", "anchor s",
-            "ratio", "range", f"<= {target:g}x"]
-  # (task, variant) -> (device, machines, crossing interval), each mean curve computed once
-  cells = {(task, variant): (_distinct(r.hardware for r in rs), [r.machine for r in rs],
-                             stats.crossing_interval(*mean_curve(rs, "wall_clock_s"),
-                                                     float(thresholds[task])))
+  header = ["task", "variant", "anchor", "device", "machines", "seeds / program",
+            "wall-clock s", "anchor s", "ratio", "range", f"<= {target:g}x"]
+  sizes = program_seeds(runs)
+  cells = {(task, variant): _AnchorCell(_distinct(r.hardware for r in rs),
+                                        [r.machine for r in rs], _seeds_cell(sizes, rs),
+                                        stats.crossing_interval(*mean_curve(rs, "wall_clock_s"),
+                                                                float(thresholds[task])))
            for (task, variant), rs in group_by(runs, "task", "variant").items()
-           if task in thresholds}
+           if task in thresholds}  # each mean curve computed once
   rows = []
-  for (task, variant), (device, machines, ours) in cells.items():
+  for (task, variant), ours in cells.items():
     if variant.startswith(ANCHOR_PREFIX):
       continue
-    for (anchor_task, anchor), (anchor_device, anchor_machines, theirs) in cells.items():
-      if anchor_task != task or not anchor.startswith(ANCHOR_PREFIX) or anchor_device != device:
+    for (anchor_task, anchor), theirs in cells.items():
+      if anchor_task != task or not anchor.startswith(ANCHOR_PREFIX) or \
+          theirs.device != ours.device:
         continue
-      lo, hi = stats.ratio_range(ours, theirs)
+      lo, hi = stats.ratio_range(ours.crossing, theirs.crossing)
       if lo == 0 and hi == math.inf:
         continue  # neither bounds the other (an anchor cut off before it trained, say)
       verdict = "met" if hi <= target else "missed" if lo >= target else "open"
-      both = math.isfinite(ours[1]) and math.isfinite(theirs[1])
-      pair = machines + anchor_machines
-      rows.append([task, variant, anchor, device,
-                   "?" if None in pair else str(len(set(pair))), _num(ours[1]),
-                   _num(theirs[1]), _num(ours[1] / theirs[1] if both else math.nan, 2),
+      t, anchor_t = ours.crossing[1], theirs.crossing[1]
+      both = math.isfinite(t) and math.isfinite(anchor_t)
+      pair = ours.machines + theirs.machines
+      rows.append([task, variant, anchor, ours.device,
+                   "?" if None in pair else str(len(set(pair))),
+                   f"{ours.seeds}; {theirs.seeds}", _num(t), _num(anchor_t),
+                   _num(t / anchor_t if both else math.nan, 2),
                    f"{_bound(lo)}-{_bound(hi)}", verdict])
   return header, rows
+
+
+class _AnchorCell(NamedTuple):
+  """What ``anchor_ratio_table`` pairs of a (task, variant): its device(s), its runs'
+  machines, its seeds per program and its mean curve's ``crossing_interval``."""
+  device: str
+  machines: list[str | None]
+  seeds: str
+  crossing: tuple[float, float]
 
 
 def program_seeds(runs: Sequence[Run]) -> dict[pathlib.Path, int | None]:
@@ -254,7 +275,7 @@ def throughput_table(runs: Sequence[Run]) -> Table:
     comp = _mean_of(r.last("compile_s") for r in rs)
     step = _mean_of(r.last("compile_step_s") for r in rs)
     rows.append([task, variant, _num(env, 0), _num(upd, 1),
-                 _distinct("?" if sizes[r.path] is None else sizes[r.path] for r in rs),
+                 _seeds_cell(sizes, rs),
                  "–" if None in per_device else _num(_mean_of(per_device), 0),
                  _num(comp, 1), _num(step, 1),
                  _distinct(r.hardware for r in rs), _distinct(r.backend for r in rs)])

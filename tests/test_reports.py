@@ -347,6 +347,20 @@ def test_anchor_ratio_table_counts_the_machines_of_a_pair(tmp_path):
                       ("old", "brax_sac"): "?", ("old", "brax_ppo"): "?"}
 
 
+def test_anchor_ratio_table_says_how_many_seeds_shared_each_program(tmp_path):
+  """D4PG's 3 seeds vmapped in one program share its card, a Brax anchor's seed has it alone
+  (session 45): the pair's seeds per program, ours then the anchor's."""
+  make_run(tmp_path, "sac", variant="brax_sac", algo="sac")
+  for seed in range(3):
+    make_run(tmp_path, f"vmapped{seed}", variant="d4pg", seed=seed, returns=(900.0,),
+             meta={"program_seeds": 3})
+  make_run(tmp_path, "alone", variant="d4pg_1seed", returns=(900.0,), meta={"program_seeds": 1})
+  make_run(tmp_path, "unknown", variant="old", returns=(900.0,))  # no program_seeds, no vmap
+  header, rows = report.anchor_ratio_table(load_runs([tmp_path]), report.DEFAULT_THRESHOLDS)
+  seeds = {r[1]: dict(zip(header, r))["seeds / program"] for r in rows}
+  assert seeds == {"d4pg": "3; 1", "d4pg_1seed": "1; 1", "old": "?; 1"}
+
+
 def test_throughput_table_compile_columns(tmp_path):
   """Compile time in all, and the training iteration's, averaged over seeds; a log older than
   ``compile_step_s`` shows "–" for it."""
