@@ -37,15 +37,15 @@ nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.tx
 date -u +%FT%TZ > "$out/date.txt"
 
 # Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
-# per-seed speed; BACKEND=warp for warp). EVAL_EVERY=N for fewer evaluations: PPO evaluates
-# after every iteration that passes a multiple of N, and on walker_walk each evaluation costs
-# 6.5 s (session 28).
+# per-seed speed, SEED=S for its seed; BACKEND=warp for warp). EVAL_EVERY=N for fewer
+# evaluations: PPO evaluates after every iteration that passes a multiple of N, and on
+# walker_walk each evaluation costs 6.5 s (session 28).
 train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
   local name=${5:-$1}
   timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every "${EVAL_EVERY:-200000}" \
     --out $runs --benchmark suite --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain --name "$name" \
-    "${@:6}" > "$out/${name}_$2.log" 2>&1
+    ${SEED:+--seed "$SEED"} "${@:6}" > "$out/${name}_$2${SEED:+_seed$SEED}.log" 2>&1
   pack
 }
 # The variant d4pg_b4096_lr3e-4 of sweeps/suite.toml, as overrides (also for D3PG and ablations).
@@ -517,10 +517,10 @@ case $part in
         anchor sac finger_turn_hard 1.0 260 ;;
   # s43f: seeds 3-5 of s42a's pair, so that each cartpole_swingup cell has six: one of s43's
   # three 4e6 seeds sat under 250 for 54 s, the table's or chance. Not a machine's first call.
-  s43f) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3 \
-          "${B4096_LR1E3[@]}" --seed 3
-        EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_r4m \
-          "${B4096_LR1E3[@]}" --replay-size 4000000 --seed 3 ;;
+  s43f) EVAL_EVERY=250000 SEED=3 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3 \
+          "${B4096_LR1E3[@]}"
+        EVAL_EVERY=250000 SEED=3 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_r4m \
+          "${B4096_LR1E3[@]}" --replay-size 4000000 ;;
   # s44a: the prioritized draw in three levels (session 44) on a GPU: bench_learner's breakdown
   # times 2, 3 and 4 levels beside the learner's updates/s, prioritized and uniform, at the
   # paper's batch and the suite's, on the 1e6 table and on s43's 4e6.
@@ -537,7 +537,32 @@ case $part in
         anchor ppo acrobot_swingup 0.5 150 ;;
   s42e) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 200 ppo_1seed
         anchor ppo cheetah_run 0.5 200 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s7s, s9s)"; exit 2 ;;
+  # s45a, s45b: cheetah_run's comparison on one machine (its D4PG at Adam 1e-3 and its anchors
+  # had only run on different H200s: 0.63x Brax PPO and 0.77x SAC across machines, s44). s45a
+  # on a fresh machine (its first limit allows for the first compile), then s39a (SAC on the
+  # 80-evaluation grid) and s45b (our PPO, one seed, for the rate target beside s45a's Brax PPO).
+  s45a) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 270 d4pg_b4096_lr1e-3 "${B4096_LR1E3[@]}"
+        anchor ppo cheetah_run 1.0 200 ;;
+  s45b) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 200 ppo_1seed ;;
+  # s45c, s45d: D4PG with the card to itself, as the anchors have it. Every D4PG time to a
+  # threshold so far is of 3 seeds vmapped in one program against an anchor's one seed alone:
+  # on s44's H200 those 3 seeds ran 596 updates/s each in the loop (1 788 together), while one
+  # seed's learner alone ran 1 520 (bench_learner, same machine). One seed per program, two
+  # seeds one after the other; s45c with Brax PPO in the call, s45d on s45a's machine (its
+  # anchor). The grids keep ~3-5 s of training between evaluations at one seed's rate.
+  s45c) EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        EVAL_EVERY=500000 SEEDS=1 SEED=1 train d4pg cartpole_swingup 1.0 170 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        anchor ppo cartpole_swingup 1.0 200 ;;
+  s45d) EVAL_EVERY=800000 SEEDS=1 SEED=0 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3_1seed \
+          "${B4096_LR1E3[@]}"
+        EVAL_EVERY=800000 SEEDS=1 SEED=1 train d4pg cheetah_run 1.0 230 d4pg_b4096_lr1e-3_1seed \
+          "${B4096_LR1E3[@]}" ;;
+  # s45e: s45c's first run alone, for a call on the last ~340 s of a budget.
+  s45e) EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 200 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}" ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
