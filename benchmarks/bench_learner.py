@@ -19,6 +19,11 @@
    the split that has no such bias: the fused iteration's device time by named scope (sim,
    policy, insert, sample, gather, update, priorities, other) from one profiler trace.
 
+``--seeds 1 3`` times the learner rows (the learner as it is) and the loop split for each
+number of seeds vmapped in one program, as ``harness.train`` runs a run's seeds: what the
+seeds of one program cost one another on a card (rates are per seed, as the harness logs
+them; ``samples_per_s`` and ``env_steps_per_s_device`` are the program's, all seeds).
+
   python -m benchmarks.bench_learner --task cartpole_swingup --backend mjx \
       --batch-sizes 256 512 --num-envs 1024 4096 --out benchmarks/results/learner.json
 """
@@ -39,6 +44,7 @@ from algorithms.d4pg.learner import CriticOutputs, D4PG
 from algorithms.d4pg.variants import defaults
 from benchmarks.common import timed, write
 from benchmarks.trace_split import trace_split
+from harness.devices import SEED_AXIS
 from tasks import get_task, make_env
 
 
@@ -66,6 +72,21 @@ def _filled_agent(env, agent=D4PG, **overrides):
 
 def _env(task, backend):
   return make_env(get_task(task), backend)
+
+
+def _stacked(state, seeds: int, key):
+  """``seeds`` copies of ``state`` on a leading seed axis, each with its own key; 1:
+  ``state``. One table for every seed: the draws differ by key, the work per seed does not."""
+  if seeds == 1:
+    return state
+  stacked = jax.tree.map(lambda x: jnp.stack([x] * seeds), state)
+  return stacked.replace(key=jax.random.split(key, seeds))
+
+
+def _seeded(fn, seeds: int):
+  """``fn`` over a leading seed axis in one program, as ``harness.devices`` runs a run's
+  seeds on one device; 1: ``fn``."""
+  return fn if seeds == 1 else jax.vmap(fn, axis_name=SEED_AXIS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,26 +190,30 @@ LEARNER_SCOPES = ("sample", "gather", "update", "priorities")
 
 
 def learner_rate(task, backend, batch, prioritized, updates, replay_size, num_envs,
-                 trace=False, candidate="default") -> list[dict]:
-  """The learner's updates/s; with ``trace``, also a row of its device time and kernels by
-  scope and ``busy_fraction`` (under 1: the device waits between kernels, i.e.
-  launch-bound). ``candidate`` is one of ``CANDIDATES``."""
+                 trace=False, candidate="default", seeds=1) -> list[dict]:
+  """The learner's updates/s (per seed, ``seeds`` of them vmapped in one program); with
+  ``trace``, also a row of its device time and kernels by scope and ``busy_fraction`` (under
+  1: the device waits between kernels, i.e. launch-bound). ``candidate`` is one of
+  ``CANDIDATES``."""
   c = CANDIDATES[candidate]
   algo, cfg, state = _filled_agent(
       _env(task, backend), c.agent, **{"batch_size": batch, "prioritized": prioritized,
                                        "replay_size": replay_size, "num_envs": num_envs,
                                        **c.overrides})
+  state = _stacked(state, seeds, jax.random.PRNGKey(4))
+  step = _seeded(algo._learner_step, seeds)
+  keys = lambda key: jax.random.split(key, (updates, seeds) if seeds > 1 else updates)
 
   def learn(state, key):
-    return jax.lax.scan(algo._learner_step, state, jax.random.split(key, updates))[0]
+    return jax.lax.scan(step, state, keys(key))[0]
 
   compile_s, run_s, _ = timed(learn, state, jax.random.PRNGKey(1),
                               compiler_options=c.compiler_options)
   row = {"part": "learner", "candidate": candidate, "task": task, "batch": batch,
          "prioritized": prioritized, "replay_size": replay_size, "num_envs": num_envs,
-         "num_atoms": cfg.num_atoms, "updates": updates}
+         "num_atoms": cfg.num_atoms, "updates": updates, "seeds": seeds}
   rows = [{**row, "compile_s": round(compile_s, 2), "updates_per_s": round(updates / run_s, 1),
-           "samples_per_s": round(updates * batch / run_s)}]
+           "samples_per_s": round(updates * batch * seeds / run_s)}]
   if trace and c.compiler_options is None:
     key = jax.random.PRNGKey(2)
     rows.append(_traced({**row, "part": "learner_trace"},
@@ -292,6 +317,12 @@ def loop_agent(task, backend, num_envs, replay_size, batch=None, candidate="defa
                        replay_size=replay_size, **overrides, **c.overrides)
 
 
+def seeded_agent(agent, seeds: int):
+  """``loop_agent``'s triple with its state stacked for ``seeds`` seeds (1: ``agent``)."""
+  algo, cfg, state = agent
+  return algo, cfg, _stacked(state, seeds, jax.random.PRNGKey(5))
+
+
 def _repeat(fn, iterations):
   """``state -> state`` after ``iterations`` calls of ``fn(state) -> (state, metrics)``."""
   return lambda s: jax.lax.fori_loop(0, iterations, lambda i, s: fn(s)[0], s)
@@ -324,20 +355,24 @@ def loop_trace(task, backend, agent, iterations) -> dict:
                  lambda wall_s: {"env_steps_per_s": round(steps / wall_s)}, per=iterations)
 
 
-def loop_split(task, backend, agent, iterations) -> dict:
+def loop_split(task, backend, agent, iterations, seeds=1) -> dict:
+  """The iteration's env steps/s and its split into acting and learning, for ``agent``'s
+  state of ``seeds`` seeds (``seeded_agent``) vmapped in one program."""
   algo, cfg, state = agent
   parts = {"full": algo.train_iteration, "act": algo._act, "learn": algo._learn}
   times, compiles = {}, {}
   for name, fn in parts.items():
-    compiles[name], times[name], _ = timed(_repeat(fn, iterations), state, repeats=2)
+    compiles[name], times[name], _ = timed(_repeat(_seeded(fn, seeds), iterations), state,
+                                           repeats=2)
   steps = iterations * algo.steps_per_iteration
   # Not clamped: on an H100 the two parts timed apart took 1.06-1.30x the fused iteration,
   # and a negative share says this split cannot see the rest, where a 0 would hide it.
   other = times["full"] - times["act"] - times["learn"]
   return {"part": "loop", "task": task, "backend": backend, "num_envs": cfg.num_envs,
           "updates_per_iteration": cfg.updates_per_iteration,
-          "replay_ratio": cfg.effective_replay_ratio, "batch": cfg.batch_size,
+          "replay_ratio": cfg.effective_replay_ratio, "batch": cfg.batch_size, "seeds": seeds,
           "env_steps_per_s": round(steps / times["full"]),
+          "env_steps_per_s_device": round(seeds * steps / times["full"]),
           "act_fraction": round(times["act"] / times["full"], 3),
           "learn_fraction": round(times["learn"] / times["full"], 3),
           "other_fraction": round(other / times["full"], 3),
@@ -385,6 +420,9 @@ def main(argv=None) -> int:
   p.add_argument("--iterations", type=int, default=10)
   p.add_argument("--loop-batch-sizes", nargs="+", type=int, default=[None],
                  help="learner batch sizes of the loop split (default: the task's)")
+  p.add_argument("--seeds", nargs="+", type=int, default=[1],
+                 help="seeds vmapped in one program, for the learner's rows (the learner as "
+                      "it is) and each loop split; candidates, breakdown and traces at 1")
   p.add_argument("--skip-loop", action="store_true")
   p.add_argument("--trace", action="store_true",
                  help="also split each learner and loop measurement by named scope, from a "
@@ -400,6 +438,8 @@ def main(argv=None) -> int:
                  help="also split one learner step into its parts at each batch size")
   p.add_argument("--out", default=None)
   a = p.parse_args(argv)
+  if min(a.seeds) < 1:
+    p.error(f"--seeds must be >= 1, got {min(a.seeds)}")
   rows = []
   command = "python -m benchmarks.bench_learner " + " ".join(argv or sys.argv[1:])
   save = lambda echo=True: write(a.out, "bench-learner", rows, command, echo)
@@ -416,11 +456,13 @@ def main(argv=None) -> int:
   cells += [(True, c) for c in CANDIDATES if c != "default"] if a.candidates else []
   for batch in a.batch_sizes:
     for prioritized, candidate in cells:
-      measure = lambda: learner_rate(a.task, a.backend, batch, prioritized, a.updates,
-                                     a.replay_size, a.learner_num_envs, trace=a.trace,
-                                     candidate=candidate)
+      measure = lambda seeds=1: learner_rate(a.task, a.backend, batch, prioritized, a.updates,
+                                             a.replay_size, a.learner_num_envs,
+                                             trace=a.trace and seeds == 1,
+                                             candidate=candidate, seeds=seeds)
       if candidate == "default":  # every other row's baseline: its failure ends the run
-        record(*measure())
+        for seeds in a.seeds:
+          record(*measure(seeds))
       else:
         record(*_or_error({"part": "learner", "candidate": candidate, "task": a.task,
                            "batch": batch}, measure))
@@ -433,7 +475,8 @@ def main(argv=None) -> int:
       for k in a.num_envs:
         # One full table for every part of this cell; the trace, last, donates it.
         agent = loop_agent(a.task, a.backend, k, a.replay_size, batch)
-        record(loop_split(a.task, a.backend, agent, a.iterations))
+        for seeds in a.seeds:
+          record(loop_split(a.task, a.backend, seeded_agent(agent, seeds), a.iterations, seeds))
         for candidate in a.loop_candidates:
           record(*_or_error(
               {"part": "loop_candidate", "candidate": candidate, "task": a.task, "num_envs": k},

@@ -562,7 +562,17 @@ case $part in
   # s45e: s45c's first run alone, for a call on the last ~340 s of a budget.
   s45e) EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 200 \
           d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}" ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s7s, s9s)"; exit 2 ;;
+  # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
+  # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
+  # seeds in one program, on one machine, for the two tasks of s45c and s45d.
+  s46a) for task_limit in cartpole_swingup:150 cheetah_run:200; do
+          timeout "${task_limit#*:}" python -m benchmarks.bench_learner --task "${task_limit%:*}" \
+            --batch-sizes 4096 --seeds 1 3 --loop-batch-sizes 4096 --num-envs 1024 \
+            --updates 200 --iterations 3 --out "$out/seeds_${task_limit%:*}.json" \
+            2> "$out/seeds_${task_limit%:*}.log"
+          pack
+        done ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

@@ -435,6 +435,35 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
                        "draw_levels_4", "gather", "update", "step"))
 
 
+def test_bench_learner_times_each_number_of_seeds(tmp_path, monkeypatch):
+  """``--seeds 1 2``: the learner as it is and the loop split at 1 and 2 seeds in one
+  program; the program's rates are the seeds' times the per-seed ones."""
+  rows = _toy_bench_learner(tmp_path, monkeypatch, "--num-envs", "4", "--iterations", "1",
+                            "--seeds", "1", "2")
+  assert [(r["part"], r["prioritized"] if r["part"] == "learner" else None, r["seeds"])
+          for r in rows] == [("learner", True, 1), ("learner", True, 2), ("learner", False, 1),
+                             ("learner", False, 2), ("loop", None, 1), ("loop", None, 2)]
+  for r in rows:
+    per_seed, program = ((r["updates_per_s"] * r["batch"], r["samples_per_s"])
+                         if r["part"] == "learner"
+                         else (r["env_steps_per_s"], r["env_steps_per_s_device"]))
+    assert program == pytest.approx(r["seeds"] * per_seed, rel=1e-3, abs=1)
+
+
+def test_a_vmapped_seed_steps_as_it_would_alone():
+  """Each seed of a ``_stacked`` state under ``_seeded`` takes the learner step that its
+  state and key give it alone: the seed axis adds work, not coupling."""
+  algo, state = _filled_toy(bench_learner.D4PG)
+  stacked = bench_learner._stacked(state, 2, KEY)
+  keys = jax.random.split(KEY, 2)
+  both, _ = jax.jit(bench_learner._seeded(algo._learner_step, 2))(stacked, keys)
+  alone, _ = jax.jit(algo._learner_step)(state, keys[1])
+  close = lambda a, b: np.testing.assert_allclose(a[1], b, rtol=1e-4, atol=1e-6)
+  jax.tree.map(close, both.params, alone.params)
+  close(both.replay.priority, alone.replay.priority)
+  assert both.key.shape == (2, *state.key.shape)
+
+
 def test_the_breakdown_traces_the_sampler_with_the_search_it_is_given():
   """``sample_count_search`` must time the old search, not the library's: the swap holds
   while the jitted draw traces (every level of the draw calls it) and is undone after."""
