@@ -153,6 +153,9 @@ class Candidate:
   agent: type[D4PG] = D4PG
   overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
   compiler_options: dict[str, str] | None = None
+  same_maths: bool = True
+  """Whether it computes the learner's maths (``tests/test_benchmarks.py`` checks those that
+  claim to); False: a bound or a trade, whose learning a training run must show."""
 
 
 GRAPH_WHILE = {"xla_gpu_enable_command_buffer":
@@ -166,21 +169,24 @@ device (CUDA conditional nodes), if everything in the body can be captured."""
 
 CANDIDATES = {
     "default": Candidate(),
+    "bf16": Candidate(overrides={"compute_dtype": "bfloat16"}, same_maths=False),
     "graph_while": Candidate(compiler_options=GRAPH_WHILE),
     "stacked_forward": Candidate(_StackedForward),
     "stacked_flat": Candidate(_StackedFlat),
     "per_leaf_clip": Candidate(_PerLeafClip),
     "behaviour_copy": Candidate(_BehaviourCopy),
     "flat_adam": Candidate(_FlatAdam),
-    "no_clip": Candidate(overrides={"max_grad_norm": None}),
+    "no_clip": Candidate(overrides={"max_grad_norm": None}, same_maths=False),
 }
-"""Ways to launch fewer kernels (or launch them faster) per update, timed against the learner
-as it is (issue 3), the newest first, so that a call cut short has measured them.
-``no_clip`` changes the maths: it bounds what any clip could save. ``per_leaf_clip`` and
+"""Ways to launch fewer kernels (or launch them faster, or make them cheaper) per update,
+timed against the learner as it is (issue 3), the newest first, so that a call cut short has
+measured them. ``bf16`` computes the networks' layers in bfloat16 (``compute_dtype``): less
+memory traffic and the tensor cores' bf16 rate, at bf16's rounding. ``no_clip`` changes the
+maths: it bounds what any clip could save. ``per_leaf_clip`` and
 ``behaviour_copy`` are the learner before the cuts that session 6's H100 trace suggested, to
 measure them. Session 6 also timed a periodic target copy against copying every step: the
 periodic select is fused into the update, the copy is not (``results/2026-12-14-h100-s6``).
-All but ``no_clip`` compute the learner's maths (``tests/test_benchmarks.py``). A candidate
+All but ``bf16`` and ``no_clip`` compute the learner's maths (``same_maths``). A candidate
 with compiler options gets no trace row: ``trace_split`` compiles without graphs, so its
 trace would be the default's."""
 
@@ -427,9 +433,10 @@ def main(argv=None) -> int:
   p.add_argument("--trace", action="store_true",
                  help="also split each learner and loop measurement by named scope, from a "
                       "profiler trace")
-  p.add_argument("--candidates", action="store_true",
-                 help="also time each of CANDIDATES (ways to launch fewer kernels), "
-                      "prioritized, at each batch size, after the learner as it is")
+  p.add_argument("--candidates", nargs="*", default=None, choices=list(CANDIDATES)[1:],
+                 metavar="CANDIDATE",
+                 help="also time these CANDIDATES (none named: all), prioritized, at each "
+                      "batch size, after the learner as it is")
   p.add_argument("--loop-candidates", nargs="*", default=[], choices=list(CANDIDATES)[1:],
                  metavar="CANDIDATE",
                  help="also time the loop's fused iteration as each of these CANDIDATES, "
@@ -453,7 +460,8 @@ def main(argv=None) -> int:
 
   # The learner as it is, then (the prioritized default row is their baseline) the candidates.
   cells = [(p, "default") for p in (True, False)]
-  cells += [(True, c) for c in CANDIDATES if c != "default"] if a.candidates else []
+  named = (a.candidates or list(CANDIDATES)[1:]) if a.candidates is not None else []
+  cells += [(True, c) for c in named]
   for batch in a.batch_sizes:
     for prioritized, candidate in cells:
       measure = lambda seeds=1: learner_rate(a.task, a.backend, batch, prioritized, a.updates,

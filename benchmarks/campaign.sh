@@ -85,6 +85,14 @@ loop_split() {  # loop_split LIMIT_S [MORE BENCH_LEARNER FLAGS...]
     --num-envs 4096 1024 --iterations 3 --trace "$@" --out "$out/loop.json" 2> "$out/loop.log"
   pack
 }
+# bench_learner at the shape of d4pg_b4096_lr1e-3's loop (learner rows at batch 4 096; the
+# loop at K = 1 024, batch 4 096), with FLAGS, to $out/NAME_TASK.json.
+at_loop_shape() {  # at_loop_shape TASK LIMIT_S NAME FLAGS...
+  timeout "$2" python -m benchmarks.bench_learner --task "$1" --batch-sizes 4096 \
+    --loop-batch-sizes 4096 --num-envs 1024 --updates 200 --iterations 3 "${@:4}" \
+    --out "$out/$3_$1.json" 2> "$out/$3_$1.log"
+  pack
+}
 learner_rows() {  # learner_rows LIMIT_S
   timeout "$1" python -m benchmarks.bench_learner --batch-sizes 256 512 --skip-loop \
     --updates 200 --out "$out/learner.json" 2> "$out/learner.log"
@@ -565,14 +573,16 @@ case $part in
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
-  s46a) for task_limit in cartpole_swingup:150 cheetah_run:200; do
-          timeout "${task_limit#*:}" python -m benchmarks.bench_learner --task "${task_limit%:*}" \
-            --batch-sizes 4096 --seeds 1 3 --loop-batch-sizes 4096 --num-envs 1024 \
-            --updates 200 --iterations 3 --out "$out/seeds_${task_limit%:*}.json" \
-            2> "$out/seeds_${task_limit%:*}.log"
-          pack
-        done ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s7s, s9s)"; exit 2 ;;
+  s46a) at_loop_shape cartpole_swingup 150 seeds --seeds 1 3
+        at_loop_shape cheetah_run 200 seeds --seeds 1 3 ;;
+  # s46b: the networks' layers in bfloat16 (compute_dtype, session 46): the learner (float32
+  # prioritized and uniform, then bf16) and the loop with bf16 beside it, at the loop's shape,
+  # on both tasks; then s45c's first run in bf16, for its learning and its time to 800.
+  s46b) at_loop_shape cartpole_swingup 130 bf16 --candidates bf16 --loop-candidates bf16
+        at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
+        EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
+          d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

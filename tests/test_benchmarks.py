@@ -350,7 +350,8 @@ def test_trace_split_of_a_real_program():
   assert split["kernels"]["update"] >= 3  # per call: the trace's two calls are averaged
 
 
-SAME_MATHS = [c for c in bench_learner.CANDIDATES if c not in ("default", "no_clip")]
+SAME_MATHS = [name for name, c in bench_learner.CANDIDATES.items()
+              if c.same_maths and name != "default"]
 
 
 def _toy_env():

@@ -40,6 +40,8 @@ from tasks.registry import get_task
     (dict(priority_floor=0.0), "priority_floor must be > 0, got 0.0"),
     (dict(importance_exponent=1.5, importance_anneal_steps=100),
      "importance_exponent (1.5) must be <= 1 when importance_anneal_steps > 0"),
+    (dict(compute_dtype="float16"),
+     "compute_dtype must be one of float32, bfloat16, got 'float16'"),
 ])
 def test_impossible_config_raises_with_a_clear_message(overrides, message):
   """Each impossible value raises ValueError naming the field and the offending value."""
@@ -199,6 +201,38 @@ def test_an_update_on_observations_at_the_env_bound_stays_finite(obs_value, fini
   new, priority, metrics = _jitted_update("d4pg")(state, batch, jnp.ones(b), _keys(1)[0])
   values = [metrics["critic_loss"], metrics["actor_loss"], priority, *jax.tree.leaves(new.params)]
   assert all(bool(jnp.all(jnp.isfinite(v))) for v in values) == finite
+
+
+def test_a_bfloat16_update_keeps_float32_state_and_tracks_float32():
+  """compute_dtype="bfloat16": the layers compute in bf16, while parameters, gradients, Adam,
+  losses and priorities stay float32; one update from the same state and batch lands within
+  bf16's rounding (8 bits of mantissa, ~0.4 %) of the float32 update's losses."""
+  env, algo, init, _ = _agent("d4pg")
+  state = jax.tree.map(lambda x: x[0], init(_keys(0)))
+  bf16 = build(env, dataclasses.replace(algo.config, compute_dtype="bfloat16"), "d4pg")
+  b, size = 64, env.spec.observation_size
+  k_obs, k_act, k_next = jax.random.split(jax.random.PRNGKey(5), 3)
+  batch = replay_lib.Batch(
+      obs_tm1=jax.random.normal(k_obs, (b, size)),
+      action_tm1=jax.random.uniform(k_act, (b, env.spec.action_size), minval=-1, maxval=1),
+      reward_t=jnp.ones(b), discount_t=jnp.full(b, 0.99**5),
+      obs_t=jax.random.normal(k_next, (b, size)))
+  key = _keys(1)[0]
+  want_state, want_priority, want = _jitted_update("d4pg")(state, batch, jnp.ones(b), key)
+  got_state, got_priority, got = jax.jit(bf16._update)(state, batch, jnp.ones(b), key)
+  out = bf16.critic_net.apply(state.params.critic, batch.obs_tm1, batch.action_tm1)
+  assert out.dtype == jnp.float32 and got_priority.dtype == jnp.float32
+  floats = [x for x in jax.tree.leaves((got_state.params, got_state.critic_opt))
+            if jnp.issubdtype(x.dtype, jnp.floating)]  # Adam's step count is an int
+  assert {x.dtype for x in floats} == {jnp.dtype(jnp.float32)}
+  for name in ("critic_loss", "actor_loss"):
+    np.testing.assert_allclose(got[name], want[name], rtol=2e-2, err_msg=name)
+    assert got[name] != want[name], name  # the layers did compute in bf16
+  np.testing.assert_allclose(got_priority, want_priority, rtol=5e-2, atol=1e-3)
+  moved = lambda new: jax.tree.map(lambda a, b: a - b, new.params, state.params)
+  for a, b_ in zip(jax.tree.leaves(moved(got_state)), jax.tree.leaves(moved(want_state))):
+    # Adam's first step is lr * sign(g) almost everywhere: equal signs, as good as equal steps.
+    assert np.mean(np.sign(a) == np.sign(b_)) > 0.9
 
 
 def test_same_seed_same_params():

@@ -12,7 +12,7 @@ with it (it is the identity where a task has no terrain or ``terrain_layers`` is
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 import flax.linen as nn
 import jax
@@ -32,16 +32,19 @@ class MLP(nn.Module):
   kernel_scale: float = 1.0 / 3.0
   """Variance scale s of the kernels, uniform with variance s / fan_in: Acme's 1/3 (as
   PyTorch's default); 1 is LeCun uniform, Brax's."""
+  dtype: Any = jnp.float32
+  """Dtype the layers compute in; parameters are float32 whatever it is (flax's
+  ``param_dtype``), and layer norm's statistics are at least float32."""
 
   @nn.compact
   def __call__(self, x: jax.Array) -> jax.Array:
     act = getattr(nn, self.activation)
     init = nn.initializers.variance_scaling(self.kernel_scale, "fan_in", "uniform")
     for i, size in enumerate(self.layer_sizes):
-      x = nn.Dense(size, kernel_init=init)(x)
+      x = nn.Dense(size, kernel_init=init, dtype=self.dtype)(x)
       last = i == len(self.layer_sizes) - 1
       if i == 0 and self.layer_norm:
-        x = jnp.tanh(nn.LayerNorm()(x))
+        x = jnp.tanh(nn.LayerNorm(dtype=self.dtype)(x))
       elif not last or self.activate_final:
         x = act(x)
     return x
@@ -59,14 +62,17 @@ class ObservationTorso(nn.Module):
   terrain_layers: Sequence[int] = ()
   layer_norm: bool = True
   activation: str = "elu"
+  dtype: Any = jnp.float32
+  """The terrain stack's compute dtype (``MLP.dtype``); the proprioception passes as it is."""
 
   @nn.compact
   def __call__(self, obs: jax.Array) -> jax.Array:
     if not self.terrain_size or not self.terrain_layers:
       return obs
     proprio, terrain = split_observation(obs, self.terrain_size)
-    encoded = MLP(self.terrain_layers, self.layer_norm, self.activation, name="terrain")(terrain)
-    return jnp.concatenate([proprio, encoded], axis=-1)
+    encoded = MLP(self.terrain_layers, self.layer_norm, self.activation, dtype=self.dtype,
+                  name="terrain")(terrain)
+    return jnp.concatenate([proprio, encoded.astype(proprio.dtype)], axis=-1)
 
 
 def split_observation(obs: jax.Array, terrain_size: int) -> tuple[jax.Array, jax.Array]:
@@ -77,37 +83,47 @@ def split_observation(obs: jax.Array, terrain_size: int) -> tuple[jax.Array, jax
 
 
 class DeterministicActor(nn.Module):
-  """pi(x) in [-1, 1]^|A|: the observation torso, an MLP and a tanh head."""
+  """pi(x) in [-1, 1]^|A|: the observation torso, an MLP and a tanh head; float32 out
+  whatever ``dtype`` the layers compute in (``MLP.dtype``)."""
   action_size: int
   layer_sizes: Sequence[int] = (300, 200)
   layer_norm: bool = True
   terrain_size: int = 0
   terrain_layers: Sequence[int] = ()
+  dtype: Any = jnp.float32
 
   @nn.compact
   def __call__(self, obs: jax.Array) -> jax.Array:
-    x = ObservationTorso(self.terrain_size, self.terrain_layers, self.layer_norm)(obs)
-    h = MLP(self.layer_sizes, self.layer_norm)(x)
-    return jnp.tanh(nn.Dense(self.action_size, kernel_init=nn.initializers.uniform(1e-3))(h))
+    x = ObservationTorso(self.terrain_size, self.terrain_layers, self.layer_norm,
+                         dtype=self.dtype)(obs)
+    h = MLP(self.layer_sizes, self.layer_norm, dtype=self.dtype)(x)
+    out = nn.Dense(self.action_size, kernel_init=nn.initializers.uniform(1e-3),
+                   dtype=self.dtype)(h)
+    return jnp.tanh(out.astype(jnp.float32))
 
 
 class Critic(nn.Module):
   """Critic torso on [torso(x), a] with ``num_outputs`` linear outputs (the head's
   parameters). Small final weights make ``output_bias`` (zeros if None) the head's
-  initial output."""
+  initial output. The outputs are float32 whatever ``dtype`` the layers compute in
+  (``MLP.dtype``): the head's softmax, projection and losses stay in float32."""
   num_outputs: int
   layer_sizes: Sequence[int] = (400, 300)
   layer_norm: bool = True
   terrain_size: int = 0
   terrain_layers: Sequence[int] = ()
   output_bias: tuple[float, ...] | None = None
+  dtype: Any = jnp.float32
 
   @nn.compact
   def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
-    x = ObservationTorso(self.terrain_size, self.terrain_layers, self.layer_norm)(obs)
-    h = MLP(self.layer_sizes, self.layer_norm)(jnp.concatenate([x, action], axis=-1))
+    x = ObservationTorso(self.terrain_size, self.terrain_layers, self.layer_norm,
+                         dtype=self.dtype)(obs)
+    h = MLP(self.layer_sizes, self.layer_norm, dtype=self.dtype)(
+        jnp.concatenate([x, action], axis=-1))
     bias_init = nn.initializers.zeros
     if self.output_bias is not None:
       bias_init = lambda key, shape, dtype=jnp.float32: jnp.asarray(self.output_bias, dtype)
-    return nn.Dense(self.num_outputs, kernel_init=nn.initializers.uniform(1e-3),
-                    bias_init=bias_init)(h)
+    out = nn.Dense(self.num_outputs, kernel_init=nn.initializers.uniform(1e-3),
+                   bias_init=bias_init, dtype=self.dtype)(h)
+    return out.astype(jnp.float32)

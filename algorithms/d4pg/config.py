@@ -9,6 +9,10 @@ from algorithms.d4pg.heads import HEADS, MOG_INITS, MOG_PRIORITIES, MixtureOfGau
 from algorithms.d4pg.replay import MIN_PRIORITY
 
 
+COMPUTE_DTYPES = ("float32", "bfloat16")
+"""The networks' compute dtypes (``D4PGConfig.compute_dtype``)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class D4PGConfig:
   """Every switch the paper's ablations turn. Defaults are the paper's D4PG (Section 4).
@@ -105,6 +109,13 @@ class D4PGConfig:
   last ones) go through before they join the proprioception, in actor and critic (the
   paper's parkour networks; networks.TERRAIN_LAYERS on tasks with terrain). Ignored on
   tasks without terrain; empty: no stack."""
+  compute_dtype: Literal["float32", "bfloat16"] = "float32"
+  """Dtype the networks' layers compute in. Parameters, gradients, Adam and everything after
+  the networks (the critic head's softmax, projection and losses, priorities) stay float32.
+  bfloat16 halves the bytes each layer moves and runs matrix products at twice TF32's rate
+  on the tensor cores; not in the paper (FastTD3 trains its distributional critic under bf16
+  autocast by default). The default stays float32 until a GPU shows bfloat16's speed and
+  learning (benchmarks/README)."""
 
   def __post_init__(self):
     _check(self.critic in HEADS, f"critic must be one of {', '.join(HEADS)}, got '{self.critic}'")
@@ -145,6 +156,8 @@ class D4PGConfig:
            f"max_grad_norm must be > 0 or None, got {self.max_grad_norm}")
     _check(self.t_target >= 1 and self.t_actors >= 1, "t_target and t_actors must be >= 1")
     _check(0.0 <= self.target_polyak <= 1.0, "target_polyak must be in [0, 1]")
+    _check(self.compute_dtype in COMPUTE_DTYPES, f"compute_dtype must be one of "
+           f"{', '.join(COMPUTE_DTYPES)}, got '{self.compute_dtype}'")
     for name in ("actor_layers", "critic_layers", "terrain_layers"):
       sizes = getattr(self, name)
       _check(all(s >= 1 for s in sizes) and (sizes or name == "terrain_layers"),

@@ -90,13 +90,18 @@ class D4PG(sharding.Sharded):
   def actor_net(self) -> DeterministicActor:
     return DeterministicActor(self.env.spec.action_size, self.config.actor_layers,
                               self.config.layer_norm, self.env.spec.terrain_size,
-                              self.config.terrain_layers)
+                              self.config.terrain_layers, dtype=self._dtype)
 
   @property
   def critic_net(self) -> Critic:
     head = self.head
     return Critic(head.num_outputs, self.config.critic_layers, self.config.layer_norm,
-                  self.env.spec.terrain_size, self.config.terrain_layers, head.output_bias)
+                  self.env.spec.terrain_size, self.config.terrain_layers, head.output_bias,
+                  dtype=self._dtype)
+
+  @property
+  def _dtype(self):
+    return jnp.dtype(self.config.compute_dtype)
 
   @property
   def steps_per_iteration(self) -> int:
