@@ -114,8 +114,8 @@ class D4PGConfig:
   the networks (the critic head's softmax, projection and losses, priorities) stay float32.
   bfloat16 halves the bytes each layer moves and runs matrix products at twice TF32's rate
   on the tensor cores; not in the paper (FastTD3 trains its distributional critic under bf16
-  autocast by default). The default stays float32 until a GPU shows bfloat16's speed and
-  learning (benchmarks/README)."""
+  autocast by default). On an H100 it ran the learner at batch 4 096 at 1.04x float32's
+  updates/s (benchmarks/results/2026-12-24-h100-s46/), so float32 stays the default."""
 
   def __post_init__(self):
     _check(self.critic in HEADS, f"critic must be one of {', '.join(HEADS)}, got '{self.critic}'")
