@@ -10,6 +10,8 @@
   variant = "d4pg"
   metric = "eval_return_at"  # or "time_to_return", "env_steps_per_s"
   budget_actor_steps = 100000  # eval_return_at: or budget_wall_clock_s (1 % slack past it)
+  last_evals = 3               # eval_return_at, optional: each seed's mean of its last 3
+                               #   evaluations up to the budget (default 1: the last one)
   return_threshold = 800       # time_to_return
   bound = 150
   direction = "min"          # min: value >= bound; max: value <= bound
@@ -89,6 +91,10 @@ def _validate(e: dict[str, Any], where: str) -> None:
     raise ThresholdError(f"{where}: direction '{e['direction']}'; valid: min, max")
   if e["metric"] == "eval_return_at" and sum(k in e for k in _BUDGETS) != 1:
     raise ThresholdError(f"{where}: eval_return_at needs exactly one of {', '.join(_BUDGETS)}")
+  if "last_evals" in e and (e["metric"] != "eval_return_at" or type(e["last_evals"]) is not int
+                            or e["last_evals"] < 1):
+    raise ThresholdError(f"{where}: last_evals must be a whole number >= 1, and only for "
+                         f"eval_return_at; got {e['last_evals']!r} for {e['metric']}")
   if e["metric"] == "time_to_return" and "return_threshold" not in e:
     raise ThresholdError(f"{where}: time_to_return needs 'return_threshold'")
 
@@ -113,7 +119,9 @@ def metric_value(runs: Sequence[Run], entry: dict[str, Any]) -> tuple[float, str
       vals = np.array([mean_rate(r, "env_steps_per_s") for r in runs])
     else:
       key = next(k for k in _BUDGETS if k in entry)
-      vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key])) for r in runs])
+      last = entry.get("last_evals", 1)
+      vals = np.array([return_at_budget(r, _BUDGETS[key], float(entry[key]), last)
+                       for r in runs])
     ok = np.isfinite(vals)
     return (float(vals[ok].mean()) if ok.any() else float("nan")), f"{ok.sum()}/{len(runs)}"
   t = stats.first_crossing(*mean_curve(list(runs), "wall_clock_s"),
@@ -143,7 +151,8 @@ def _describe(entry: dict[str, Any]) -> str:
   if entry["metric"] == "time_to_return":
     return f"time_to_return({entry['return_threshold']})"
   key = next(k for k in _BUDGETS if k in entry)
-  return f"eval_return_at({key.removeprefix('budget_')}={entry[key]})"
+  last = f", last {entry['last_evals']}" if entry.get("last_evals", 1) > 1 else ""
+  return f"eval_return_at({key.removeprefix('budget_')}={entry[key]}{last})"
 
 
 def format_table(outcomes: Sequence[Outcome]) -> str:

@@ -181,18 +181,23 @@ def final_returns(runs: Iterable[Run], last: int = 1) -> np.ndarray:
   return np.array(out, float)
 
 
-def return_at_budget(run: Run, x_key: str, budget: float) -> float:
+def return_at_budget(run: Run, x_key: str, budget: float, last: int = 1) -> float:
   """The last eval return at or before ``budget`` (a wall-clock one within
-  ``WALL_CLOCK_SLACK``; step budgets are exact); NaN if none or the run stopped short.
+  ``WALL_CLOCK_SLACK``; step budgets are exact), or the mean of the ``last`` evaluations up
+  to it (fewer if the run has fewer); NaN if none or the run stopped short.
 
   A run still going (or killed) before the budget would otherwise report an early value as
   if it were the value at the budget; a finished run counts even if its last logged step
-  falls just short of the budget, since batched actors step in fixed chunks.
+  falls just short of the budget, since batched actors step in fixed chunks. ``last`` > 1
+  reads a plateau rather than one evaluation: on a small budget a seed's evaluations swing by
+  hundreds between neighbours (cartpole_swingup at 160 k steps: 764, 512, 183).
   """
+  if last < 1:
+    raise ValueError(f"last must be >= 1, got {last}")
   x, y = run.evals(x_key)
   reached = run.finished or (run.last(x_key) or 0) >= budget
   ok = x <= budget * (WALL_CLOCK_SLACK if x_key == "wall_clock_s" else 1.0)
-  return float(y[ok][-1]) if reached and ok.any() else float("nan")
+  return float(y[ok][-last:].mean()) if reached and ok.any() else float("nan")
 
 
 def mean_rate(run: Run, key: str = "env_steps_per_s") -> float:

@@ -168,6 +168,17 @@ def test_return_at_budget_ignores_runs_short_of_it(tmp_path):
   assert np.isnan(return_at_budget(short, "actor_steps", 120_000))
 
 
+def test_return_at_budget_over_the_last_evaluations(tmp_path):
+  """Evaluations at 50 k, 100 k, 150 k, 200 k steps: 100, 200, 600, 400."""
+  make_run(tmp_path, "r", returns=(100.0, 200.0, 600.0, 400.0))
+  (run,) = load_runs([tmp_path])
+  assert return_at_budget(run, "actor_steps", 160_000, last=2) == 400.0  # (200 + 600) / 2
+  assert return_at_budget(run, "actor_steps", 200_000, last=3) == 400.0  # (200 + 600 + 400) / 3
+  assert return_at_budget(run, "actor_steps", 60_000, last=3) == 100.0  # only one so far
+  with pytest.raises(ValueError, match="last must be >= 1"):
+    return_at_budget(run, "actor_steps", 60_000, last=0)
+
+
 # --- report ----------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -665,6 +676,26 @@ def test_check_skip_missing_checks_what_ran(runs_root, tmp_path, capsys):
   only_gone = write_thresholds(tmp_path / "gone.toml", gone)
   assert check.check_main([str(runs_root), "--thresholds", only_gone, "--skip-missing"]) == 2
   assert "no thresholds to check" in capsys.readouterr().err
+
+
+def test_check_last_evals_reads_each_seeds_plateau(runs_root, tmp_path, capsys):
+  """d4pg's three seeds evaluate 100, 500, then 700 / 800 / 900 at 50 k, 100 k, 150 k steps:
+  at 150 k their last two average 600 / 650 / 700, whose mean over seeds is 650 (the last
+  evaluations alone: 800). A bad last_evals is a one-line error."""
+  entry = _ENTRY.replace("100000", "150000")
+  last2 = write_thresholds(tmp_path / "l2.toml", entry.format(bound=650).replace(
+      "direction", "last_evals = 2\ndirection"))
+  assert check.check_main([str(runs_root), "--thresholds", last2]) == 0
+  assert "eval_return_at(actor_steps=150000, last 2)" in capsys.readouterr().out
+  tight = write_thresholds(tmp_path / "t.toml", entry.format(bound=651).replace(
+      "direction", "last_evals = 2\ndirection"))
+  assert check.check_main([str(runs_root), "--thresholds", tight]) == 1
+  capsys.readouterr()
+  for bad in ("0", "1.5", '"3"'):
+    path = write_thresholds(tmp_path / "bad.toml", entry.format(bound=1).replace(
+        "direction", f"last_evals = {bad}\ndirection"))
+    assert check.check_main([str(runs_root), "--thresholds", path]) == 2
+    assert "last_evals must be a whole number >= 1" in capsys.readouterr().err
 
 
 def test_check_time_to_return_and_gpu_section(runs_root, tmp_path, capsys):
