@@ -570,6 +570,11 @@ case $part in
   # s45e: s45c's first run alone, for a call on the last ~340 s of a budget.
   s45e) EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 200 \
           d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}" ;;
+  # s47a: s45c without its second seed (one seed per program and Brax PPO on one machine), for
+  # a first call on ~450 s of budget.
+  s47a) EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        anchor ppo cartpole_swingup 1.0 200 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -582,7 +587,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
