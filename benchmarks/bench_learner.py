@@ -134,7 +134,7 @@ class _StackedForward(D4PG):
         _stack(params.critic, sg(target.critic), sg(params.critic)),
         jnp.stack([batch.obs_tm1, batch.obs_t, batch.obs_tm1]),
         jnp.stack([batch.action_tm1, sg(a[1]), a[0]]))
-    return CriticOutputs(*out)  # the stack's three rows
+    return CriticOutputs(*out, a_pi=a[0])  # the stack's three rows
 
 
 @dataclasses.dataclass(frozen=True)

@@ -153,6 +153,7 @@ def test_train_iteration_runs_and_counts(name, critic, first_ready):
   assert np.all(metrics["critic_loss"] != 0.0)
   # N-step discounts 0.99^5 = 0.951 (no episode ends within 1000 steps of cartpole).
   np.testing.assert_allclose(metrics["n_step_discount_mean"], 0.99**5, rtol=1e-5)
+  assert np.all((metrics["actor_saturation"] >= 0.0) & (metrics["actor_saturation"] <= 1.0))
   np.testing.assert_array_equal(
       replay_lib.num_sampleable(jax.tree.map(lambda x: x[0], state.replay), c.n_step),
       (c.unroll_length * (first_ready + 1) - (c.n_step - 1)) * c.num_envs)
@@ -201,6 +202,31 @@ def test_an_update_on_observations_at_the_env_bound_stays_finite(obs_value, fini
   new, priority, metrics = _jitted_update("d4pg")(state, batch, jnp.ones(b), _keys(1)[0])
   values = [metrics["critic_loss"], metrics["actor_loss"], priority, *jax.tree.leaves(new.params)]
   assert all(bool(jnp.all(jnp.isfinite(v))) for v in values) == finite
+
+
+def test_a_saturated_actor_is_named_and_gets_no_gradient():
+  """An actor whose tanh head sits at its bound (pre-activation 8: tanh' = 4.5e-7) logs
+  actor_saturation 1 and an actor gradient ~1e-6 of a fresh actor's, whose actions near 0
+  log saturation 0: the failure that froze a seed on cartpole_swingup in session 47."""
+  env, algo, init, _ = _agent("d4pg")
+  fresh = jax.tree.map(lambda x: x[0], init(_keys(0)))
+  actor = fresh.params.actor
+  head = {**actor["params"]["Dense_0"], "bias": jnp.full((env.spec.action_size,), 8.0)}
+  stuck = fresh.replace(params=fresh.params.replace(
+      actor={"params": {**actor["params"], "Dense_0": head}}))
+  b, size = 64, env.spec.observation_size
+  k_obs, k_act, k_next = jax.random.split(jax.random.PRNGKey(5), 3)
+  batch = replay_lib.Batch(
+      obs_tm1=jax.random.normal(k_obs, (b, size)),
+      action_tm1=jax.random.uniform(k_act, (b, env.spec.action_size), minval=-1, maxval=1),
+      reward_t=jnp.ones(b), discount_t=jnp.full(b, 0.99**5),
+      obs_t=jax.random.normal(k_next, (b, size)))
+  update = _jitted_update("d4pg")
+  _, _, moving = update(fresh, batch, jnp.ones(b), _keys(1)[0])
+  _, _, frozen = update(stuck, batch, jnp.ones(b), _keys(1)[0])
+  assert float(moving["actor_saturation"]) == 0.0 and float(frozen["actor_saturation"]) == 1.0
+  assert float(moving["actor_grad_norm"]) > 0.0
+  assert float(frozen["actor_grad_norm"]) < 1e-5 * float(moving["actor_grad_norm"])
 
 
 def test_a_bfloat16_update_keeps_float32_state_and_tracks_float32():

@@ -40,11 +40,31 @@ class CriticOutputs:
   """The critic head's outputs at the three points the losses read.
 
   ``tm1``: Z_w(x_tm1, a_tm1), the prediction; ``t``: Z_w'(x_t, pi_theta'(x_t)), the N-step
-  bootstrap; ``pi``: Z_sg(w)(x_tm1, pi_theta(x_tm1)), through which only the actor learns.
+  bootstrap; ``pi``: Z_sg(w)(x_tm1, pi_theta(x_tm1)), through which only the actor learns;
+  ``a_pi``: pi_theta(x_tm1) itself, for ``saturation``.
   """
   tm1: Any
   t: Any
   pi: Any
+  a_pi: jax.Array
+
+
+SATURATED = 0.99
+"""|a| past which an action component counts as saturated: tanh's derivative there, 1 - a^2,
+is under 2 % of its value at 0, so the actor's gradient through it has all but vanished."""
+
+
+def saturation(a_pi: jax.Array) -> jax.Array:
+  """The fraction of action components with |a| > ``SATURATED``.
+
+  A tanh actor that runs into its bounds stops learning: on one H100 (session 47) a
+  cartpole_swingup seed at Adam 1e-3 went to 0 actor gradient norm by 1.5 M env steps and
+  stayed at return 76 for the rest of its minute. This statistic names that failure.
+
+  >>> float(saturation(jnp.array([[0.0, 0.995], [-1.0, 0.5]])))
+  0.5
+  """
+  return jnp.mean(jnp.abs(a_pi) > SATURATED)
 
 
 @flax.struct.dataclass
@@ -255,7 +275,7 @@ class D4PG(sharding.Sharded):
     averaged over devices before Adam, so every device's copy of the parameters stays equal.
     """
     c = self.config
-    (_, (critic_loss, actor_loss, priority)), grads = jax.value_and_grad(
+    (_, (critic_loss, actor_loss, priority, saturated)), grads = jax.value_and_grad(
         self._loss, has_aux=True)(state.params, state.target, batch, weights, key)
     actor_grads, critic_grads = self.shards.mean((grads.actor, grads.critic))
 
@@ -272,7 +292,8 @@ class D4PG(sharding.Sharded):
                    else _every(learner_steps, c.t_actors, params.actor, state.behaviour)),
         learner_steps=learner_steps)
     metrics = self.shards.mean({"critic_loss": critic_loss, "actor_loss": actor_loss,
-                                "n_step_discount_mean": batch.discount_t.mean()})
+                                "n_step_discount_mean": batch.discount_t.mean(),
+                                "actor_saturation": saturated})
     # Before clipping: a norm that grows over a run is the first sign of a divergence.
     # The clip's own norms: XLA computes each once.
     metrics.update(actor_grad_norm=optim.global_norm(actor_grads),
@@ -281,7 +302,8 @@ class D4PG(sharding.Sharded):
 
   def _loss(self, params: Params, target: Params, batch: replay_lib.Batch, weights: jax.Array,
             key: jax.Array):
-    """L_critic(w) + L_actor(theta), and (L_critic, L_actor, priorities).
+    """L_critic(w) + L_actor(theta), and (L_critic, L_actor, priorities, the actor's
+    ``saturation``).
 
     One function for both, so that one gradient gives each network its own: L_critic does
     not depend on theta, and L_actor sees w through a stop-gradient (Algorithm 1 computes
@@ -291,7 +313,8 @@ class D4PG(sharding.Sharded):
     loss, priority = self.head.loss(out.tm1, batch.reward_t, batch.discount_t, out.t, key)
     critic_loss = jnp.mean(weights * loss)  # Algorithm 1, l. 7-9: importance-weighted.
     actor_loss = -jnp.mean(self.head.mean(out.pi))  # l. 10: through the critic's mean.
-    return critic_loss + actor_loss, (critic_loss, actor_loss, priority)
+    return critic_loss + actor_loss, (critic_loss, actor_loss, priority,
+                                      saturation(out.a_pi))
 
   def _forward(self, params: Params, target: Params, batch: replay_lib.Batch) -> CriticOutputs:
     """The critic's three forward passes that the losses read (see ``CriticOutputs``)."""
@@ -300,7 +323,8 @@ class D4PG(sharding.Sharded):
     return CriticOutputs(
         tm1=self.critic_net.apply(params.critic, batch.obs_tm1, batch.action_tm1),
         t=self.critic_net.apply(target.critic, batch.obs_t, a_t),
-        pi=self.critic_net.apply(jax.lax.stop_gradient(params.critic), batch.obs_tm1, a_pi))
+        pi=self.critic_net.apply(jax.lax.stop_gradient(params.critic), batch.obs_tm1, a_pi),
+        a_pi=a_pi)
 
   def _next_target(self, target: Params, params: Params, learner_steps: jax.Array) -> Params:
     tau = self.config.target_polyak
