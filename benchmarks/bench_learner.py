@@ -128,13 +128,14 @@ class _StackedForward(D4PG):
 
   def _forward(self, params, target, batch):
     sg = jax.lax.stop_gradient
-    a = jax.vmap(self.actor_net.apply)(_stack(params.actor, sg(target.actor)),
-                                       jnp.stack([batch.obs_tm1, batch.obs_t]))
+    u = jax.vmap(self.actor_preactivations.apply)(_stack(params.actor, sg(target.actor)),
+                                                  jnp.stack([batch.obs_tm1, batch.obs_t]))
+    a = jnp.tanh(u)
     out = jax.vmap(self.critic_net.apply)(
         _stack(params.critic, sg(target.critic), sg(params.critic)),
         jnp.stack([batch.obs_tm1, batch.obs_t, batch.obs_tm1]),
         jnp.stack([batch.action_tm1, sg(a[1]), a[0]]))
-    return CriticOutputs(*out, a_pi=a[0])  # the stack's three rows
+    return CriticOutputs(*out, u_pi=u[0])  # the stack's three rows
 
 
 @dataclasses.dataclass(frozen=True)

@@ -40,6 +40,7 @@ from tasks.registry import get_task
     (dict(priority_floor=0.0), "priority_floor must be > 0, got 0.0"),
     (dict(importance_exponent=1.5, importance_anneal_steps=100),
      "importance_exponent (1.5) must be <= 1 when importance_anneal_steps > 0"),
+    (dict(actor_preactivation_penalty=-1.0), "actor_preactivation_penalty must be >= 0, got -1.0"),
     (dict(compute_dtype="float16"),
      "compute_dtype must be one of float32, bfloat16, got 'float16'"),
 ])
@@ -204,29 +205,51 @@ def test_an_update_on_observations_at_the_env_bound_stays_finite(obs_value, fini
   assert all(bool(jnp.all(jnp.isfinite(v))) for v in values) == finite
 
 
+def _random_batch(env, b=64):
+  size, k_obs, k_act, k_next = env.spec.observation_size, *jax.random.split(
+      jax.random.PRNGKey(5), 3)
+  return replay_lib.Batch(
+      obs_tm1=jax.random.normal(k_obs, (b, size)),
+      action_tm1=jax.random.uniform(k_act, (b, env.spec.action_size), minval=-1, maxval=1),
+      reward_t=jnp.ones(b), discount_t=jnp.full(b, 0.99**5),
+      obs_t=jax.random.normal(k_next, (b, size)))
+
+
+def _saturated(state, action_size, u=8.0):
+  """``state`` with the actor's head biased to pre-activation ``u``: pi = tanh(u) ~ 1."""
+  actor = state.params.actor["params"]
+  head = {**actor["Dense_0"], "bias": jnp.full((action_size,), u)}
+  return state.replace(params=state.params.replace(
+      actor={"params": {**actor, "Dense_0": head}}))
+
+
 def test_a_saturated_actor_is_named_and_gets_no_gradient():
   """An actor whose tanh head sits at its bound (pre-activation 8: tanh' = 4.5e-7) logs
   actor_saturation 1 and an actor gradient ~1e-6 of a fresh actor's, whose actions near 0
   log saturation 0: the failure that froze a seed on cartpole_swingup in session 47."""
   env, algo, init, _ = _agent("d4pg")
   fresh = jax.tree.map(lambda x: x[0], init(_keys(0)))
-  actor = fresh.params.actor
-  head = {**actor["params"]["Dense_0"], "bias": jnp.full((env.spec.action_size,), 8.0)}
-  stuck = fresh.replace(params=fresh.params.replace(
-      actor={"params": {**actor["params"], "Dense_0": head}}))
-  b, size = 64, env.spec.observation_size
-  k_obs, k_act, k_next = jax.random.split(jax.random.PRNGKey(5), 3)
-  batch = replay_lib.Batch(
-      obs_tm1=jax.random.normal(k_obs, (b, size)),
-      action_tm1=jax.random.uniform(k_act, (b, env.spec.action_size), minval=-1, maxval=1),
-      reward_t=jnp.ones(b), discount_t=jnp.full(b, 0.99**5),
-      obs_t=jax.random.normal(k_next, (b, size)))
-  update = _jitted_update("d4pg")
-  _, _, moving = update(fresh, batch, jnp.ones(b), _keys(1)[0])
-  _, _, frozen = update(stuck, batch, jnp.ones(b), _keys(1)[0])
+  stuck, batch = _saturated(fresh, env.spec.action_size), _random_batch(env)
+  update, weights = _jitted_update("d4pg"), jnp.ones(batch.reward_t.shape)
+  _, _, moving = update(fresh, batch, weights, _keys(1)[0])
+  _, _, frozen = update(stuck, batch, weights, _keys(1)[0])
   assert float(moving["actor_saturation"]) == 0.0 and float(frozen["actor_saturation"]) == 1.0
   assert float(moving["actor_grad_norm"]) > 0.0
   assert float(frozen["actor_grad_norm"]) < 1e-5 * float(moving["actor_grad_norm"])
+
+
+def test_the_preactivation_penalty_pulls_a_saturated_actor_back():
+  """With lambda E[u^2] in the actor's loss, the head's bias at u ~ 8 has the gradient
+  2 lambda E[u] ~ 16 lambda (the critic's share is ~1e-6 of it, the previous test): 0.16 at
+  lambda = 0.01, within the 2 % that the head's small kernel adds to u (|W h| <~ 0.2)."""
+  env, algo, init, _ = _agent("d4pg")
+  stuck = _saturated(jax.tree.map(lambda x: x[0], init(_keys(0))), env.spec.action_size)
+  batch, weights = _random_batch(env), jnp.ones(64)
+  penalised = build(env, dataclasses.replace(algo.config, actor_preactivation_penalty=0.01),
+                    "d4pg")
+  grad = jax.jit(jax.grad(lambda p: penalised._loss(p, stuck.target, batch, weights,
+                                                    _keys(1)[0])[0]))(stuck.params)
+  np.testing.assert_allclose(grad.actor["params"]["Dense_0"]["bias"], [0.16], rtol=0.03)
 
 
 def test_a_bfloat16_update_keeps_float32_state_and_tracks_float32():

@@ -83,14 +83,16 @@ def split_observation(obs: jax.Array, terrain_size: int) -> tuple[jax.Array, jax
 
 
 class DeterministicActor(nn.Module):
-  """pi(x) in [-1, 1]^|A|: the observation torso, an MLP and a tanh head; float32 out
-  whatever ``dtype`` the layers compute in (``MLP.dtype``)."""
+  """pi(x) = tanh(u(x)) in [-1, 1]^|A|: the observation torso, an MLP and a tanh head;
+  float32 out whatever ``dtype`` the layers compute in (``MLP.dtype``). ``squash=False``
+  returns u(x), the head's pre-activations, with the same parameters."""
   action_size: int
   layer_sizes: Sequence[int] = (300, 200)
   layer_norm: bool = True
   terrain_size: int = 0
   terrain_layers: Sequence[int] = ()
   dtype: Any = jnp.float32
+  squash: bool = True
 
   @nn.compact
   def __call__(self, obs: jax.Array) -> jax.Array:
@@ -99,7 +101,8 @@ class DeterministicActor(nn.Module):
     h = MLP(self.layer_sizes, self.layer_norm, dtype=self.dtype)(x)
     out = nn.Dense(self.action_size, kernel_init=nn.initializers.uniform(1e-3),
                    dtype=self.dtype)(h)
-    return jnp.tanh(out.astype(jnp.float32))
+    out = out.astype(jnp.float32)
+    return jnp.tanh(out) if self.squash else out
 
 
 class Critic(nn.Module):

@@ -92,6 +92,11 @@ class D4PGConfig:
   max_grad_norm: float | None = 40.0
   """Clip each network's gradient to this global norm before Adam; None: no clipping. Not in
   the paper; Acme's D4PG clips both networks at 40 by default (``clipping=True``)."""
+  actor_preactivation_penalty: float = 0.0
+  """lambda of lambda E[u^2] added to the actor's loss, u its tanh head's pre-activations
+  (pi = tanh(u)). A saturated actor gets no gradient from the critic (tanh'(u) ~ 0): at Adam
+  1e-3 two cartpole_swingup seeds froze so on a GPU (session 47). The penalty's gradient,
+  2 lambda u, grows where the critic's vanishes and pulls u back. 0: the paper's loss."""
   t_target: int = 100
   """Learner steps between copies of the online networks into the target networks."""
   target_polyak: float = 0.0
@@ -154,6 +159,8 @@ class D4PGConfig:
     _check(self.sigma >= 0, f"sigma must be >= 0, got {self.sigma}")
     _check(self.max_grad_norm is None or self.max_grad_norm > 0,
            f"max_grad_norm must be > 0 or None, got {self.max_grad_norm}")
+    _check(self.actor_preactivation_penalty >= 0, "actor_preactivation_penalty must be >= 0, "
+           f"got {self.actor_preactivation_penalty}")
     _check(self.t_target >= 1 and self.t_actors >= 1, "t_target and t_actors must be >= 1")
     _check(0.0 <= self.target_polyak <= 1.0, "target_polyak must be in [0, 1]")
     _check(self.compute_dtype in COMPUTE_DTYPES, f"compute_dtype must be one of "

@@ -41,12 +41,13 @@ class CriticOutputs:
 
   ``tm1``: Z_w(x_tm1, a_tm1), the prediction; ``t``: Z_w'(x_t, pi_theta'(x_t)), the N-step
   bootstrap; ``pi``: Z_sg(w)(x_tm1, pi_theta(x_tm1)), through which only the actor learns;
-  ``a_pi``: pi_theta(x_tm1) itself, for ``saturation``.
+  ``u_pi``: the actor's pre-activations at x_tm1, pi_theta(x_tm1) = tanh(u_pi), for
+  ``saturation`` and the actor's penalty.
   """
   tm1: Any
   t: Any
   pi: Any
-  a_pi: jax.Array
+  u_pi: jax.Array
 
 
 SATURATED = 0.99
@@ -111,6 +112,11 @@ class D4PG(sharding.Sharded):
     return DeterministicActor(self.env.spec.action_size, self.config.actor_layers,
                               self.config.layer_norm, self.env.spec.terrain_size,
                               self.config.terrain_layers, dtype=self._dtype)
+
+  @property
+  def actor_preactivations(self) -> DeterministicActor:
+    """``actor_net`` without its tanh: u(x), with pi(x) = tanh(u(x)) and the same params."""
+    return self.actor_net.clone(squash=False)
 
   @property
   def critic_net(self) -> Critic:
@@ -313,18 +319,21 @@ class D4PG(sharding.Sharded):
     loss, priority = self.head.loss(out.tm1, batch.reward_t, batch.discount_t, out.t, key)
     critic_loss = jnp.mean(weights * loss)  # Algorithm 1, l. 7-9: importance-weighted.
     actor_loss = -jnp.mean(self.head.mean(out.pi))  # l. 10: through the critic's mean.
+    if self.config.actor_preactivation_penalty > 0:  # not in the paper (config)
+      actor_loss += self.config.actor_preactivation_penalty * jnp.mean(jnp.square(out.u_pi))
     return critic_loss + actor_loss, (critic_loss, actor_loss, priority,
-                                      saturation(out.a_pi))
+                                      saturation(jnp.tanh(out.u_pi)))
 
   def _forward(self, params: Params, target: Params, batch: replay_lib.Batch) -> CriticOutputs:
     """The critic's three forward passes that the losses read (see ``CriticOutputs``)."""
     a_t = self.actor_net.apply(target.actor, batch.obs_t)
-    a_pi = self.actor_net.apply(params.actor, batch.obs_tm1)
+    u_pi = self.actor_preactivations.apply(params.actor, batch.obs_tm1)
+    a_pi = jnp.tanh(u_pi)
     return CriticOutputs(
         tm1=self.critic_net.apply(params.critic, batch.obs_tm1, batch.action_tm1),
         t=self.critic_net.apply(target.critic, batch.obs_t, a_t),
         pi=self.critic_net.apply(jax.lax.stop_gradient(params.critic), batch.obs_tm1, a_pi),
-        a_pi=a_pi)
+        u_pi=u_pi)
 
   def _next_target(self, target: Params, params: Params, learner_steps: jax.Array) -> Params:
     tau = self.config.target_polyak
