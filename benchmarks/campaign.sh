@@ -575,6 +575,20 @@ case $part in
   s47a) EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
         anchor ppo cartpole_swingup 1.0 200 ;;
+  # s47b, s47c: the actor's pre-activation penalty (session 47) at Adam 1e-3, batch 4 096: at
+  # that step size 2 of 26 GPU cartpole_swingup seeds froze with a saturated actor (s43, s47),
+  # and on the CPU lambda = 1e-2 let every seed of six learn (results/2026-12-24-cpu-s47/).
+  # s47b: cartpole_swingup's six seeds (0-2, then 3-5) beside Brax PPO, on s39's and s43f's
+  # 250 k grid; s47c: cheetah_run and walker_walk, whose seeds never froze, for its cost.
+  s47b) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_pen1e-2 \
+          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        EVAL_EVERY=250000 SEED=3 train d4pg cartpole_swingup 1.0 170 d4pg_b4096_lr1e-3_pen1e-2 \
+          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        anchor ppo cartpole_swingup 1.0 180 ;;
+  s47c) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 260 d4pg_b4096_lr1e-3_pen1e-2 \
+          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        EVAL_EVERY=400000 train d4pg walker_walk 1.0 230 d4pg_b4096_lr1e-3_pen1e-2 \
+          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -587,7 +601,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
