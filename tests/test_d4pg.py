@@ -206,6 +206,7 @@ def test_an_update_on_observations_at_the_env_bound_stays_finite(obs_value, fini
 
 
 def _random_batch(env, b=64):
+  """b transitions of standard normal observations and uniform actions, reward 1."""
   size, k_obs, k_act, k_next = env.spec.observation_size, *jax.random.split(
       jax.random.PRNGKey(5), 3)
   return replay_lib.Batch(
@@ -259,13 +260,7 @@ def test_a_bfloat16_update_keeps_float32_state_and_tracks_float32():
   env, algo, init, _ = _agent("d4pg")
   state = jax.tree.map(lambda x: x[0], init(_keys(0)))
   bf16 = build(env, dataclasses.replace(algo.config, compute_dtype="bfloat16"), "d4pg")
-  b, size = 64, env.spec.observation_size
-  k_obs, k_act, k_next = jax.random.split(jax.random.PRNGKey(5), 3)
-  batch = replay_lib.Batch(
-      obs_tm1=jax.random.normal(k_obs, (b, size)),
-      action_tm1=jax.random.uniform(k_act, (b, env.spec.action_size), minval=-1, maxval=1),
-      reward_t=jnp.ones(b), discount_t=jnp.full(b, 0.99**5),
-      obs_t=jax.random.normal(k_next, (b, size)))
+  b, batch = 64, _random_batch(env, 64)
   key = _keys(1)[0]
   want_state, want_priority, want = _jitted_update("d4pg")(state, batch, jnp.ones(b), key)
   got_state, got_priority, got = jax.jit(bf16._update)(state, batch, jnp.ones(b), key)
