@@ -577,7 +577,7 @@ case $part in
         anchor ppo cartpole_swingup 1.0 200 ;;
   # s47b, s47c: the actor's pre-activation penalty (session 47) at Adam 1e-3, batch 4 096: at
   # that step size 2 of 26 GPU cartpole_swingup seeds froze with a saturated actor (s43, s47),
-  # and on the CPU lambda = 1e-2 let every seed of six learn (results/2026-12-24-cpu-s47/).
+  # and on the CPU lambda = 1e-2 let all twelve seeds learn (results/2026-12-24-cpu-s47/).
   # s47b: cartpole_swingup's six seeds (0-2, then 3-5) beside Brax PPO, on s39's and s43f's
   # 250 k grid; s47c: cheetah_run and walker_walk, whose seeds never froze, for its cost.
   s47b) EVAL_EVERY=250000 train d4pg cartpole_swingup 1.0 230 d4pg_b4096_lr1e-3_pen1e-2 \
