@@ -2,7 +2,8 @@
 
 ``Layout.choose(requested, algo)`` picks D, checks it, and gives the programs the loop runs:
 
-* D = 1: ``jit(vmap(fn))`` over the leading seed axis: the single-device programs, unchanged.
+* D = 1: ``jit(vmap(fn))`` over the leading seed axis (``jit(fn)`` on a state of one seed):
+  the single-device programs, unchanged.
 * D > 1: a one-dimensional mesh of D devices (axis ``sharding.AXIS``) and
   ``jit(shard_map(vmap(fn)))``, ``fn`` the algorithm's per-device program
   (``algorithms.common.sharding``). A leaf of the state is [S, ...] for S seeds; the
@@ -155,12 +156,34 @@ class Layout:
       return jax.jit(init)
     return jax.jit(init, out_shardings=self.shardings)
 
-  def step_program(self):
-    """state -> (state, metrics) of one iteration of every seed; the state is donated.
+  def over_seeds(self, fn):
+    """``fn`` (one seed's state -> (state, metrics)) over a seed-stacked state, in one
+    program: ``jax.vmap`` named ``SEED_AXIS``, so that the env's auto-reset stays a ``cond``;
+    a state of one seed goes through ``fn`` itself, on that seed's part, and comes back with
+    its seed axis.
 
-    The seed axis is named ``SEED_AXIS``, so that the env's auto-reset stays a ``cond``.
+    Why not a vmap of one: XLA compiles the batch axis of 1 into a slower program. D4PG's
+    learner took 1.6x (prioritized) and 1.9x (uniform) as long under it on a CPU
+    (benchmarks/results/2026-12-24-cpu-s48/); on an H100 the training loop of one seed had
+    run at 0.81x of bench_learner's unvmapped loop (2026-12-24-h100-s47). The maths is the
+    same: without the axis ``SEED_AXIS`` is unbound, and the reset decides over the one seed.
     """
-    step = jax.vmap(self.algo.train_iteration, axis_name=SEED_AXIS)
+    vmapped = jax.vmap(fn, axis_name=SEED_AXIS)
+
+    def over(state):
+      seeded = jax.tree.map(self._seeded, state, self.one_seed)
+      sizes = {x.shape[0] for x, s in zip(jax.tree.leaves(state), jax.tree.leaves(seeded)) if s}
+      if sizes != {1}:
+        return vmapped(state)
+      new, metrics = fn(jax.tree.map(lambda x, s: x[0] if s else x, state, seeded))
+      return (jax.tree.map(lambda x, s: x[None] if s else x, new, seeded),
+              jax.tree.map(lambda x: x[None], metrics))
+    return over
+
+  def step_program(self):
+    """state -> (state, metrics) of one iteration of every seed (``over_seeds``); the state is
+    donated."""
+    step = self.over_seeds(self.algo.train_iteration)
     if self.mesh is None:
       return jax.jit(step, donate_argnums=0)
     # Metrics are reduced over the devices inside, so each device returns all of them.

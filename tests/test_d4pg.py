@@ -160,6 +160,25 @@ def test_train_iteration_runs_and_counts(name, critic, first_ready):
       (c.unroll_length * (first_ready + 1) - (c.n_step - 1)) * c.num_envs)
 
 
+def test_one_seed_program_is_the_vmapped_program_of_one_seed():
+  """The harness runs a state of one seed through the iteration itself (``Layout.over_seeds``),
+  not a vmap of one: the same learning as ``jit(vmap(train_iteration))``, up to float
+  rounding, through the first 6 updates (2 per iteration from iteration 4)."""
+  from harness.devices import Layout
+  from tasks.env import SEED_AXIS
+  _, algo, init, _ = _agent("tiny")
+  vmapped = jax.jit(jax.vmap(algo.train_iteration, axis_name=SEED_AXIS))
+  plain = Layout(algo).step_program()
+  a = init(_keys(2)[:1])
+  b = jax.tree.map(jnp.copy, a)  # the step program donates its state
+  for _ in range(6):
+    (a, metrics_a), (b, metrics_b) = vmapped(a), plain(b)
+  assert int(b.learner_steps[0]) == 6
+  for x, y in zip(jax.tree.leaves((a, metrics_a)), jax.tree.leaves((b, metrics_b))):
+    assert x.shape == y.shape and x.dtype == y.dtype
+    np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-5)
+
+
 def test_target_and_actor_params_refresh_on_their_periods():
   """t_target = 3: target == online exactly at learner steps 0, 3, 6, ...; t_actors = 4 alike."""
   _, algo, init, step = _agent("tiny")

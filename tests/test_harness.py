@@ -539,6 +539,37 @@ def test_seed_parts_keep_leaves_without_a_seed_axis(tmp_path):
   jax.tree.map(np.testing.assert_array_equal, restored, stacked)
 
 
+def test_one_seed_runs_unvmapped_and_keeps_its_seed_axis():
+  """``over_seeds``: one seed goes through the iteration itself (``SEED_AXIS`` unbound), two
+  through a vmap named ``SEED_AXIS``; either way the state and metrics come back seed-stacked,
+  and a leaf without a seed axis (MuJoCo Warp's shared buffers) keeps its shape."""
+  def bound() -> bool:
+    try:
+      jax.lax.psum(1, tasks.env.SEED_AXIS)
+      return True
+    except NameError:
+      return False
+
+  def init(key):
+    return {"obs": jnp.zeros((4, 3)), "contacts": jnp.zeros((0, 4), jnp.int32)}
+
+  def train_iteration(state):
+    assert state["obs"].shape == (4, 3)
+    return ({**state, "obs": state["obs"] + 1},
+            {"obs_sum": jnp.sum(state["obs"]), "vmapped": jnp.float32(bound())})
+
+  layout = devices.Layout(types.SimpleNamespace(init=init, train_iteration=train_iteration))
+  step = layout.step_program()
+  # One seed's contacts without the seed axis, two seeds' with it, as vmap(init) gives them.
+  for seeds, contacts, vmapped in ((1, (0, 4), 0.0), (2, (2, 0, 4), 1.0)):
+    obs = np.arange(seeds * 12.0, dtype=np.float32).reshape(seeds, 4, 3)
+    state, metrics = step({"obs": jnp.asarray(obs), "contacts": jnp.zeros(contacts, jnp.int32)})
+    np.testing.assert_array_equal(state["obs"], obs + 1)
+    assert state["contacts"].shape == contacts
+    np.testing.assert_array_equal(metrics["obs_sum"], obs.sum(axis=(1, 2)))
+    np.testing.assert_array_equal(metrics["vmapped"], [vmapped] * seeds)
+
+
 def test_resume_from_corrupt_checkpoint(d4pg_runs, tmp_path):
   """Resuming a run whose checkpoint is damaged fails with a CheckpointError before training,
   leaving its metrics and status as they were."""
