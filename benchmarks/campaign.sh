@@ -589,6 +589,15 @@ case $part in
           "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
         EVAL_EVERY=400000 train d4pg walker_walk 1.0 230 d4pg_b4096_lr1e-3_pen1e-2 \
           "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
+  # s48a: a program of one seed now runs the iteration itself, not a vmap of one (session 48;
+  # the learner took 1.6-1.9x as long under the vmap on a CPU). Seed 1 without the penalty is
+  # s45c's second run again (101.8 k env steps/s, 800 at 27.6 s beside Brax PPO's 31.2 s);
+  # seed 0, which froze there, with the pre-activation penalty; Brax PPO on the same card.
+  s48a) EVAL_EVERY=500000 SEEDS=1 SEED=1 train d4pg cartpole_swingup 1.0 170 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 170 \
+          d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        anchor ppo cartpole_swingup 1.0 180 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -601,7 +610,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
