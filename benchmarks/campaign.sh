@@ -598,6 +598,18 @@ case $part in
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 170 \
           d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
         anchor ppo cartpole_swingup 1.0 180 ;;
+  # s48b, s48c: after s48a (one H200: seed 1 at 0.50x Brax PPO's time, the penalty's seed 0 at
+  # 0.25x, results/2026-12-24-h200-s48/). s48b: the penalty's seeds 1 and 2, one per program,
+  # for three seeds of it beside a Brax PPO of the same machine; s48c: cheetah_run one seed per
+  # program beside Brax PPO on one machine (s45d's seeds had no anchor in the call).
+  s48b) EVAL_EVERY=500000 SEEDS=1 SEED=1 train d4pg cartpole_swingup 1.0 170 \
+          d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        EVAL_EVERY=500000 SEEDS=1 SEED=2 train d4pg cartpole_swingup 1.0 170 \
+          d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        anchor ppo cartpole_swingup 1.0 180 ;;
+  s48c) EVAL_EVERY=800000 SEEDS=1 SEED=0 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3_1seed \
+          "${B4096_LR1E3[@]}"
+        anchor ppo cheetah_run 1.0 200 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -610,7 +622,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
