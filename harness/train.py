@@ -3,9 +3,9 @@
 All seeds of a run share one compiled program (``vmap`` over a leading seed axis) unless
 ``vmap_seeds`` is off; a program of one seed runs unvmapped (``Layout.over_seeds``). Each
 seed still gets its own run directory, log and checkpoint, so reports and resume see
-independent runs. With several devices the program is split over
-them (``harness.devices``: seeds vmapped inside each device's shard); with several hosts,
-process 0 evaluates, logs and writes.
+independent runs. With several devices the program is split over them (``harness.devices``:
+seeds vmapped inside each device's shard); with several hosts, process 0 evaluates, logs and
+writes.
 """
 
 from __future__ import annotations
