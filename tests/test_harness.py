@@ -560,7 +560,8 @@ def test_one_seed_runs_unvmapped_and_keeps_its_seed_axis():
 
   layout = devices.Layout(types.SimpleNamespace(init=init, train_iteration=train_iteration))
   step = layout.step_program()
-  # One seed's contacts without the seed axis, two seeds' with it, as vmap(init) gives them.
+  # One seed's contacts without a seed axis pass through as they are; the two seeds' path is
+  # jax.vmap's own, so all its leaves carry the axis here.
   for seeds, contacts, vmapped in ((1, (0, 4), 0.0), (2, (2, 0, 4), 1.0)):
     obs = np.arange(seeds * 12.0, dtype=np.float32).reshape(seeds, 4, 3)
     state, metrics = step({"obs": jnp.asarray(obs), "contacts": jnp.zeros(contacts, jnp.int32)})
