@@ -135,8 +135,8 @@ class Layout:
     return np.ndim(leaf) == len(one_seed_leaf.shape) + 1
 
   def seed_part(self, stacked: Any, i: int) -> Any:
-    """Seed ``i``'s part of a seed-stacked host state; a leaf without the seed axis is every
-    seed's, whole."""
+    """Seed ``i``'s part of a seed-stacked state (a host one, or one being traced: ``over_seeds``);
+    a leaf without the seed axis is every seed's, whole."""
     return jax.tree.map(lambda x, o: x[i] if self._seeded(x, o) else x, stacked, self.one_seed)
 
   def stack_seeds(self, states: Sequence[Any], template: Any) -> Any:
@@ -175,7 +175,7 @@ class Layout:
       sizes = {x.shape[0] for x, s in zip(jax.tree.leaves(state), jax.tree.leaves(seeded)) if s}
       if sizes != {1}:
         return vmapped(state)
-      new, metrics = fn(jax.tree.map(lambda x, s: x[0] if s else x, state, seeded))
+      new, metrics = fn(self.seed_part(state, 0))
       return (jax.tree.map(lambda x, s: x[None] if s else x, new, seeded),
               jax.tree.map(lambda x: x[None], metrics))
     return over
