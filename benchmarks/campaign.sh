@@ -610,6 +610,24 @@ case $part in
   s48c) EVAL_EVERY=800000 SEEDS=1 SEED=0 train d4pg cheetah_run 1.0 250 d4pg_b4096_lr1e-3_1seed \
           "${B4096_LR1E3[@]}"
         anchor ppo cheetah_run 1.0 200 ;;
+  # s49a: cheetah_run's seeds 1 and 2 one per program, beside s48c's seed 0 on the same card
+  # (the anchor is s48c's Brax PPO), towards three seeds of the one-seed protocol.
+  s49a) EVAL_EVERY=800000 SEEDS=1 SEED=1 train d4pg cheetah_run 1.0 240 d4pg_b4096_lr1e-3_1seed \
+          "${B4096_LR1E3[@]}"
+        EVAL_EVERY=800000 SEEDS=1 SEED=2 train d4pg cheetah_run 1.0 240 d4pg_b4096_lr1e-3_1seed \
+          "${B4096_LR1E3[@]}" ;;
+  # s49b: the penalty's cartpole_swingup seeds 0 and 3 one per program, on s48b's card (its
+  # anchor is s48b's Brax PPO): with s48b's seeds 1 and 2, four seeds on one machine.
+  s49b) for seed in 0 3; do
+          EVAL_EVERY=500000 SEEDS=1 SEED=$seed train d4pg cartpole_swingup 1.0 170 \
+            d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        done ;;
+  # s49c: s43e's Brax PPO half alone, for a call on the last ~380 s of a budget.
+  s49c) anchor ppo finger_turn_hard 1.0 220 ;;
+  # s49d: Brax PPO on cheetah_run on an H100, beside s48c's and s49a's D4PG seeds: at s48c's
+  # 200 s limit it was killed before its first training epoch came back (45 s of first
+  # evaluation, then Brax's compile; s35's H100 run was cut at 9.8 M steps), so 330 s here.
+  s49d) anchor ppo cheetah_run 1.0 330 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -622,7 +640,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49d, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

@@ -9,8 +9,10 @@ A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.task_b
 (a task's own backends in place of ``backends``: issue 7 runs each task on the faster one of
 the card), ``[sweep.run]`` (any other ``RunConfig`` field), ``[sweep.config]`` (algorithm
 fields shared by every variant) and one ``[[variant]]`` per column (name, algo, env_steps,
-and its own ``[variant.config]``, which wins over ``[sweep.config]``); each algorithm field
-not set there is the task's default.
+its own ``[variant.config]``, which wins over ``[sweep.config]``, and its own
+``[variant.run]``, which wins over ``[sweep.run]``: ``vmap_seeds = false`` runs each of its
+seeds alone on the card, as the Brax anchors do); each algorithm field not set there is the
+task's default.
 """
 
 from __future__ import annotations
@@ -27,10 +29,11 @@ from harness.config import RunConfig, lists_to_tuples
 _SWEEP_KEYS = {"name", "out", "tasks", "backends", "task_backends", "seeds", "env_steps",
                "eval_every", "run", "config"}
 _REQUIRED_SWEEP_KEYS = ("name", "tasks", "backends")
-_VARIANT_KEYS = {"name", "algo", "config", "env_steps"}
+_VARIANT_KEYS = {"name", "algo", "config", "run", "env_steps"}
 _GRID_FIELDS = {"algo", "task", "backend", "seeds", "out", "name", "benchmark", "env_steps",
                 "eval_every"}
-"""RunConfig fields the grid sets; ``[sweep.run]`` may set any other."""
+"""RunConfig fields the grid sets; ``[sweep.run]`` and ``[variant.run]`` may set any other."""
+_RUN_FIELDS = {f.name for f in dataclasses.fields(RunConfig)} - _GRID_FIELDS
 
 
 class SpecError(ValueError):
@@ -106,7 +109,8 @@ def _run_config(sweep: dict, variant: dict, task: str, backend: str, out: str) -
       algo=variant["algo"], task=task, backend=backend, name=variant.get("name", ""),
       benchmark=sweep["name"], out=out, seeds=sweep.get("seeds", 1),
       env_steps=variant.get("env_steps", sweep.get("env_steps", RunConfig.env_steps)),
-      eval_every=sweep.get("eval_every", RunConfig.eval_every), **sweep.get("run", {}))
+      eval_every=sweep.get("eval_every", RunConfig.eval_every),
+      **{**sweep.get("run", {}), **variant.get("run", {})})
 
 
 def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> list[Cell]:
@@ -117,8 +121,7 @@ def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> lis
   for key in _REQUIRED_SWEEP_KEYS:
     if key not in sweep:
       raise SpecError(f"{source}: [sweep]: missing key '{key}'")
-  run_fields = {f.name for f in dataclasses.fields(RunConfig)} - _GRID_FIELDS
-  _check_keys(f"{source}: [sweep.run]", sweep.get("run", {}), run_fields)
+  _check_keys(f"{source}: [sweep.run]", sweep.get("run", {}), _RUN_FIELDS)
   variants = spec.get("variant", [])
   if not isinstance(variants, list) or not variants:
     raise SpecError(f"{source}: needs at least one [[variant]]")
@@ -153,6 +156,7 @@ def _experiment(source: str, sweep: dict, variant: Any, task: str, backend: str,
   where = _where(source, variant)
   try:
     _check_keys(where, variant, _VARIANT_KEYS)
+    _check_keys(f"{where}.run", variant.get("run", {}), _RUN_FIELDS)
     if "algo" not in variant:
       raise SpecError(f"{where}: missing key 'algo'")
     check_backend(get_task(task), backend)
@@ -274,7 +278,8 @@ def sweep_main(argv: Sequence[str]) -> int:
     return 2
   if dry:
     for c in cells:
-      print(f"{c.label}: {cell_action(c.exp.run)}  ({c.exp.run.seeds} seeds, "
+      alone = "" if c.exp.run.vmap_seeds or c.exp.run.seeds == 1 else ", one per program"
+      print(f"{c.label}: {cell_action(c.exp.run)}  ({c.exp.run.seeds} seeds{alone}, "
             f"{c.exp.run.env_steps} steps -> {c.exp.run.out})")
     return 0
   return _run_all(cells, source, out)

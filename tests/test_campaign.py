@@ -131,7 +131,8 @@ def _suite_variants() -> set[str]:
 def test_a_run_named_after_a_suite_variant_trains_that_variant(part, commands_of, monkeypatch):
   """thresholds.toml's GPU bounds key runs by the suite's variant names, and a campaign run
   spells its variant out as flags (``B4096``): a run under a suite variant's name must train
-  that variant's config, or ``check`` would hold the wrong program to its bounds."""
+  that variant's config and seed protocol, or ``check`` would hold the wrong program to its
+  bounds."""
   monkeypatch.chdir(CAMPAIGN.parent.parent)
   variants = _suite_variants()
   for _, command in commands_of(part):
@@ -144,6 +145,8 @@ def test_a_run_named_after_a_suite_variant_trains_that_variant(part, commands_of
     ran = cli.parse_train(args[1:])  # args[0] is the subcommand, "train"
     spec = cli.parse_train(["--variant", f"{SUITE}:{name}", "--task", task])
     assert ran.algo_config == spec.algo_config, (part, name)
+    # ... and as many seeds per program: a variant of one seed per program keeps its bounds.
+    assert spec.run.vmap_seeds or ran.run.seeds == 1 or not ran.run.vmap_seeds, (part, name)
 
 
 def test_num_evals_reaches_the_anchor_only_where_set(commands_of):

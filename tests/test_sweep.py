@@ -45,6 +45,8 @@ def _write(tmp_path: pathlib.Path, algo="random", unroll="4", extra_sweep="",
 @pytest.mark.parametrize("kwargs, needle", [
     ({"extra_sweep": "colour = 1"}, "unknown key 'colour'"),
     ({"extra_variant": "colour = 1"}, "unknown key 'colour'"),
+    ({"extra_variant": "run = { colour = 1 }"}, "[[variant]] 'rand'.run: unknown key 'colour'"),
+    ({"extra_variant": "run = { seeds = 1 }"}, "[[variant]] 'rand'.run: unknown key 'seeds'"),
     ({"algo": "d5pg"}, "unknown algorithm 'd5pg'"),
     ({"unroll": "0"}, "unroll_length"),
     ({"extra_sweep": 'task_backends = {humanoid_run = ["warp"]}'},
@@ -99,7 +101,7 @@ def test_task_backends_replace_the_backends_for_their_task(tmp_path, capsys):
   assert not out.exists()
 
 
-@pytest.mark.parametrize("name, cells", [("quick", 2), ("control_ablation", 54), ("suite", 36)])
+@pytest.mark.parametrize("name, cells", [("quick", 2), ("control_ablation", 54), ("suite", 48)])
 def test_shipped_specs_validate(capsys, name, cells):
   assert main(["sweep", f"sweeps/{name}.toml", "--dry-run"]) == 0
   assert len(capsys.readouterr().out.splitlines()) == cells
@@ -244,3 +246,20 @@ def test_sweep_config_key_a_variant_lacks_is_one_line_exit_2(tmp_path, capsys):
   err = capsys.readouterr().err.strip()
   assert len(err.splitlines()) == 1
   assert "[[variant]] 'p': [sweep.config]: unknown key 'n_step'" in err
+
+
+def test_variant_run_wins_over_sweep_run(tmp_path, capsys):
+  """``[variant.run]`` sets that variant's run fields over ``[sweep.run]``; the other variants
+  keep the sweep's. With ``vmap_seeds = false`` each seed is its own program."""
+  from harness.sweep import build_grid, load_spec
+  spec, _ = _write(tmp_path)
+  spec.write_text(spec.read_text() + '\n[[variant]]\nname = "alone"\nalgo = "random"\n'
+                  'run = { vmap_seeds = false, eval_envs = 4 }\n')
+  runs = {c.exp.run.variant: c.exp.run for c in build_grid(load_spec(spec), str(spec))}
+  assert (runs["rand"].vmap_seeds, runs["rand"].eval_envs) == (True, 2)
+  assert (runs["alone"].vmap_seeds, runs["alone"].eval_envs, runs["alone"].progress) == (
+      False, 4, "none")
+  assert parse_train(["--variant", f"{spec}:alone"]).run == runs["alone"]
+  assert main(["sweep", str(spec), "--dry-run"]) == 0
+  lines = capsys.readouterr().out.splitlines()
+  assert "(2 seeds, 2000 steps" in lines[0] and "(2 seeds, one per program, 2000" in lines[1]
