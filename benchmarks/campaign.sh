@@ -626,7 +626,7 @@ case $part in
   s49c) anchor ppo finger_turn_hard 1.0 220 ;;
   # s49d: Brax PPO on cheetah_run on an H100, beside s48c's and s49a's D4PG seeds: at s48c's
   # 200 s limit it was killed before its first training epoch came back (45 s of first
-  # evaluation, then Brax's compile; s35's H100 run was cut at 9.8 M steps), so 330 s here.
+  # evaluation, then Brax's compile; s36's H100 run was cut at 9.8 M steps), so 330 s here.
   s49d) anchor ppo cheetah_run 1.0 330 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
