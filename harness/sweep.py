@@ -1,8 +1,9 @@
 """``d4pg-bench sweep``: run a grid of experiments described by a TOML spec, resumably.
 
 The grid is tasks x backends x variants; the seeds of a cell run inside one experiment
-(``RunConfig.seeds``, vmapped). Rerunning the same command skips finished cells, resumes
-cells that hold a checkpoint and starts the rest. The whole spec is validated before
+(``RunConfig.seeds``), vmapped in one program or, with ``vmap_seeds`` off, one program per
+seed (``programs``). Rerunning the same command skips finished programs, resumes those that
+hold a checkpoint and starts the rest. The whole spec is validated before
 anything runs.
 
 A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.task_backends]``
@@ -197,6 +198,15 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
                      backend or task_backends(sweep, task)[0], _default_out(sweep))
 
 
+def programs(run: RunConfig) -> list[RunConfig]:
+  """The compiled programs a cell's seeds run as, each one skipped, resumed or started on its
+  own: one for all the seeds (vmapped), or with ``vmap_seeds`` off one per seed, so that a
+  seed already finished keeps its log when a later one is restarted."""
+  if run.vmap_seeds or run.seeds == 1:
+    return [run]
+  return [dataclasses.replace(run, seed=s, seeds=1) for s in range(run.seed, run.seed + run.seeds)]
+
+
 def _run_dirs(run: RunConfig) -> list[pathlib.Path]:
   return [pathlib.Path(run.out) / run.run_name(s) for s in range(run.seed, run.seed + run.seeds)]
 
@@ -218,7 +228,8 @@ def _finished(d: pathlib.Path, run: RunConfig) -> bool:
 
 
 def cell_action(run: RunConfig) -> str:
-  """skip (every seed finished), resume (checkpoints), restart (dirs, no checkpoint) or start."""
+  """What one program (``programs``) does: skip (every seed finished), resume (checkpoints),
+  restart (dirs, no checkpoint) or start."""
   dirs = _run_dirs(run)
   if all(_finished(d, run) for d in dirs):
     return "skip"
@@ -236,11 +247,20 @@ def _clear_metrics(run: RunConfig) -> None:
       (d / logs.METRICS).write_text("")
 
 
-def run_cell(cell: Cell, action: str) -> None:
+def _describe_actions(run: RunConfig) -> str:
+  """The cell's action, or each program's where they differ (``seed 0 skip, seed 1 start``)."""
+  actions = [(p.seed, cell_action(p)) for p in programs(run)]
+  if len({a for _, a in actions}) == 1:
+    return actions[0][1]
+  return ", ".join(f"seed {seed} {a}" for seed, a in actions)
+
+
+def run_cell(exp: Any, action: str) -> None:
+  """Runs one program of a cell (``exp.run`` is one of ``programs``) as ``action`` says."""
   from harness.train import train
   if action == "restart":
-    _clear_metrics(cell.exp.run)
-  train(cell.exp, resume=action != "start")
+    _clear_metrics(exp.run)
+  train(exp, resume=action != "start")
 
 
 def _parse_args(argv: Sequence[str]) -> tuple[str, str | None, bool]:
@@ -279,7 +299,7 @@ def sweep_main(argv: Sequence[str]) -> int:
   if dry:
     for c in cells:
       alone = "" if c.exp.run.vmap_seeds or c.exp.run.seeds == 1 else ", one per program"
-      print(f"{c.label}: {cell_action(c.exp.run)}  ({c.exp.run.seeds} seeds{alone}, "
+      print(f"{c.label}: {_describe_actions(c.exp.run)}  ({c.exp.run.seeds} seeds{alone}, "
             f"{c.exp.run.env_steps} steps -> {c.exp.run.out})")
     return 0
   return _run_all(cells, source, out)
@@ -289,12 +309,8 @@ def _run_all(cells: list[Cell], source: str, out: str | None) -> int:
   from harness.train import Interrupted
   again = f"d4pg-bench sweep {source}" + (f" --out {out}" if out else "")
   for c in cells:
-    action = cell_action(c.exp.run)
-    print(f"{c.label}: {'skip (finished)' if action == 'skip' else action}", flush=True)
-    if action == "skip":
-      continue
     try:
-      run_cell(c, action)
+      _run_programs(c)
     except (KeyboardInterrupt, Interrupted):
       print(f"d4pg-bench: sweep interrupted at {c.label}; rerun the same command to resume: "
             f"{again}", file=sys.stderr)
@@ -304,3 +320,13 @@ def _run_all(cells: list[Cell], source: str, out: str | None) -> int:
       return 1
   print(f"sweep done: {len(cells)} cells")
   return 0
+
+
+def _run_programs(cell: Cell) -> None:
+  progs = programs(cell.exp.run)
+  for run in progs:
+    action = cell_action(run)
+    label = cell.label + (f" seed {run.seed}" if len(progs) > 1 else "")
+    print(f"{label}: {'skip (finished)' if action == 'skip' else action}", flush=True)
+    if action != "skip":
+      run_cell(dataclasses.replace(cell.exp, run=run), action)

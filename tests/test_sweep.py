@@ -263,3 +263,26 @@ def test_variant_run_wins_over_sweep_run(tmp_path, capsys):
   assert main(["sweep", str(spec), "--dry-run"]) == 0
   lines = capsys.readouterr().out.splitlines()
   assert "(2 seeds, 2000 steps" in lines[0] and "(2 seeds, one per program, 2000" in lines[1]
+
+
+def test_one_seed_per_program_keeps_a_finished_seed_when_another_starts(tmp_path, capsys):
+  """With ``vmap_seeds`` off each seed's program is skipped, resumed or started on its own: a
+  sweep cut after seed 0 finished reruns seed 1 alone and leaves seed 0's log as it was."""
+  import shutil
+  spec, out = _write(tmp_path, extra_variant="run = { vmap_seeds = false }")
+  assert main(["sweep", str(spec)]) == 0
+  printed = capsys.readouterr().out
+  assert "[1/1] pendulum_swingup mjx rand seed 0: start" in printed
+  assert "[1/1] pendulum_swingup mjx rand seed 1: start" in printed
+  seed0, seed1 = (out / f"pendulum_swingup-mjx-rand-seed{s}" for s in (0, 1))
+  assert logs.read_json(seed0 / logs.META)["program_seeds"] == 1
+  before = (seed0 / logs.METRICS).read_text()
+  shutil.rmtree(seed1)  # the sweep stopped before seed 1's program began
+
+  assert main(["sweep", str(spec), "--dry-run"]) == 0
+  assert "rand: seed 0 skip, seed 1 start  (2 seeds, one per program" in capsys.readouterr().out
+  assert main(["sweep", str(spec)]) == 0
+  printed = capsys.readouterr().out
+  assert "seed 0: skip (finished)" in printed and "seed 1: start" in printed
+  assert (seed0 / logs.METRICS).read_text() == before
+  assert logs.read_json(seed1 / logs.META)["status"] == "finished"
