@@ -3,8 +3,7 @@
 The grid is tasks x backends x variants; the seeds of a cell run inside one experiment
 (``RunConfig.seeds``), vmapped in one program or, with ``vmap_seeds`` off, one program per
 seed (``programs``). Rerunning the same command skips finished programs, resumes those that
-hold a checkpoint and starts the rest. The whole spec is validated before
-anything runs.
+hold a checkpoint and starts the rest. The whole spec is validated before anything runs.
 
 A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.task_backends]``
 (a task's own backends in place of ``backends``: issue 7 runs each task on the faster one of
