@@ -628,6 +628,21 @@ case $part in
   # 200 s limit it was killed before its first training epoch came back (45 s of first
   # evaluation, then Brax's compile; s36's H100 run was cut at 9.8 M steps), so 330 s here.
   s49d) anchor ppo cheetah_run 1.0 330 ;;
+  # s49e, s49f: the one-seed protocol (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed) on
+  # finger_turn_hard (Brax PPO on an H100: 48.6 s, s49c) and walker_walk (Brax SAC on H100s:
+  # 37.6 s and 36.4 s, s38 and s39), three seeds each, a machine's first compile in the first.
+  s49e) EVAL_EVERY=300000 SEEDS=1 SEED=0 train d4pg finger_turn_hard 1.0 200 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        for seed in 1 2; do
+          EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg finger_turn_hard 1.0 170 \
+            d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        done ;;
+  s49f) EVAL_EVERY=300000 SEEDS=1 SEED=0 train d4pg walker_walk 1.0 200 \
+          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        for seed in 1 2; do
+          EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg walker_walk 1.0 170 \
+            d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        done ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -640,7 +655,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49d, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
