@@ -297,7 +297,7 @@ def sweep_main(argv: Sequence[str]) -> int:
     return 2
   if dry:
     for c in cells:
-      alone = "" if c.exp.run.vmap_seeds or c.exp.run.seeds == 1 else ", one per program"
+      alone = ", one per program" if len(programs(c.exp.run)) > 1 else ""
       print(f"{c.label}: {_describe_actions(c.exp.run)}  ({c.exp.run.seeds} seeds{alone}, "
             f"{c.exp.run.env_steps} steps -> {c.exp.run.out})")
     return 0
