@@ -94,3 +94,11 @@ class RunConfig:
 
   def run_name(self, seed: int) -> str:
     return f"{self.task}-{self.backend}-{self.variant}-seed{seed}"
+
+  def programs(self) -> list[RunConfig]:
+    """The compiled programs the seeds run as: one for all of them (vmapped), or with
+    ``vmap_seeds`` off one per seed, each a run of its own seed alone (``seeds = 1``)."""
+    if self.vmap_seeds or self.seeds == 1:
+      return [self]
+    return [dataclasses.replace(self, seed=s, seeds=1)
+            for s in range(self.seed, self.seed + self.seeds)]

@@ -2,8 +2,9 @@
 
 The grid is tasks x backends x variants; the seeds of a cell run inside one experiment
 (``RunConfig.seeds``), vmapped in one program or, with ``vmap_seeds`` off, one program per
-seed (``programs``). Rerunning the same command skips finished programs, resumes those that
-hold a checkpoint and starts the rest. The whole spec is validated before anything runs.
+seed (``RunConfig.programs``). Rerunning the same command skips finished programs, resumes
+those that hold a checkpoint and starts the rest. The whole spec is validated before anything
+runs.
 
 A spec holds ``[sweep]`` (name, tasks, backends, seeds, budget), ``[sweep.task_backends]``
 (a task's own backends in place of ``backends``: issue 7 runs each task on the faster one of
@@ -197,15 +198,6 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
                      backend or task_backends(sweep, task)[0], _default_out(sweep))
 
 
-def programs(run: RunConfig) -> list[RunConfig]:
-  """The compiled programs a cell's seeds run as, each one skipped, resumed or started on its
-  own: one for all the seeds (vmapped), or with ``vmap_seeds`` off one per seed, so that a
-  seed already finished keeps its log when a later one is restarted."""
-  if run.vmap_seeds or run.seeds == 1:
-    return [run]
-  return [dataclasses.replace(run, seed=s, seeds=1) for s in range(run.seed, run.seed + run.seeds)]
-
-
 def _run_dirs(run: RunConfig) -> list[pathlib.Path]:
   return [pathlib.Path(run.out) / run.run_name(s) for s in range(run.seed, run.seed + run.seeds)]
 
@@ -227,8 +219,8 @@ def _finished(d: pathlib.Path, run: RunConfig) -> bool:
 
 
 def cell_action(run: RunConfig) -> str:
-  """What one program (``programs``) does: skip (every seed finished), resume (checkpoints),
-  restart (dirs, no checkpoint) or start."""
+  """What one program (``RunConfig.programs``) does: skip (every seed finished), resume
+  (checkpoints), restart (dirs, no checkpoint) or start."""
   dirs = _run_dirs(run)
   if all(_finished(d, run) for d in dirs):
     return "skip"
@@ -248,14 +240,16 @@ def _clear_metrics(run: RunConfig) -> None:
 
 def _describe_actions(run: RunConfig) -> str:
   """The cell's action, or each program's where they differ (``seed 0 skip, seed 1 start``)."""
-  actions = [(p.seed, cell_action(p)) for p in programs(run)]
+  actions = [(p.seed, cell_action(p)) for p in run.programs()]
   if len({a for _, a in actions}) == 1:
     return actions[0][1]
   return ", ".join(f"seed {seed} {a}" for seed, a in actions)
 
 
 def run_cell(exp: Any, action: str) -> None:
-  """Runs one program of a cell (``exp.run`` is one of ``programs``) as ``action`` says."""
+  """Runs one program of a cell (``exp.run`` is one of ``RunConfig.programs``) as ``action``
+  says: each is skipped, resumed or started on its own, so that a seed already finished keeps
+  its log when a later one is restarted."""
   from harness.train import train
   if action == "restart":
     _clear_metrics(exp.run)
@@ -297,7 +291,7 @@ def sweep_main(argv: Sequence[str]) -> int:
     return 2
   if dry:
     for c in cells:
-      alone = ", one per program" if len(programs(c.exp.run)) > 1 else ""
+      alone = ", one per program" if len(c.exp.run.programs()) > 1 else ""
       print(f"{c.label}: {_describe_actions(c.exp.run)}  ({c.exp.run.seeds} seeds{alone}, "
             f"{c.exp.run.env_steps} steps -> {c.exp.run.out})")
     return 0
@@ -322,7 +316,7 @@ def _run_all(cells: list[Cell], source: str, out: str | None) -> int:
 
 
 def _run_programs(cell: Cell) -> None:
-  progs = programs(cell.exp.run)
+  progs = cell.exp.run.programs()
   for run in progs:
     action = cell_action(run)
     label = cell.label + (f" seed {run.seed}" if len(progs) > 1 else "")

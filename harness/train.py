@@ -84,11 +84,10 @@ def train(exp: Experiment, *, resume: bool = False,
   _use_compile_cache(run)
   if run.distributed:
     devices.initialize_distributed()
-  seeds = list(range(run.seed, run.seed + run.seeds))
-  groups = [seeds] if run.vmap_seeds else [[s] for s in seeds]
   dirs = []
-  for group in groups:
-    dirs += _train_group(exp, group, resume, progress_fn)
+  for program in run.programs():
+    seeds = list(range(program.seed, program.seed + program.seeds))
+    dirs += _train_group(exp, seeds, resume, progress_fn)
   return dirs
 
 

@@ -21,7 +21,6 @@ import tyro
 
 from benchmarks import anchor_brax, bench_learner, bench_ppo_step, bench_sim
 from harness import cli
-from harness.sweep import programs
 
 CAMPAIGN = pathlib.Path(__file__).parent.parent / "benchmarks" / "campaign.sh"
 PARTS = [p for labels in re.findall(r"^  ([\w|]+)\)", CAMPAIGN.read_text(), re.M)
@@ -147,7 +146,7 @@ def test_a_run_named_after_a_suite_variant_trains_that_variant(part, commands_of
     spec = cli.parse_train(["--variant", f"{SUITE}:{name}", "--task", task])
     assert ran.algo_config == spec.algo_config, (part, name)
     # ... and as many seeds per program: a variant of one seed per program keeps its bounds.
-    assert spec.run.vmap_seeds or all(p.seeds == 1 for p in programs(ran.run)), (part, name)
+    assert spec.run.vmap_seeds or all(p.seeds == 1 for p in ran.run.programs()), (part, name)
 
 
 def test_num_evals_reaches_the_anchor_only_where_set(commands_of):
