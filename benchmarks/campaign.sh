@@ -53,6 +53,14 @@ B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
 # ... and its sibling d4pg_b4096_lr1e-3 (session 38), and that at batch 8 192 (s41a).
 B4096_LR1E3=(--batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3)
 B8192_LR1E3=(--batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3)
+# Seeds 0-2 of d4pg_b4096_lr1e-3 one per program (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed),
+# one minute each, every 300 k steps; the first has a machine's first compile in its limit.
+alone_seeds() {  # alone_seeds TASK
+  for seed in 0 1 2; do
+    EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg "$1" 1.0 $((seed == 0 ? 200 : 170)) \
+      d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+  done
+}
 # SEED=S for another seed than 0, BACKEND=warp, NUM_EVALS=N for a finer evaluation grid than
 # the 20 over Brax's step budget that --minutes gives (evaluation is outside the clock).
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
@@ -631,18 +639,8 @@ case $part in
   # s49e, s49f: the one-seed protocol (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed) on
   # finger_turn_hard (Brax PPO on an H100: 48.6 s, s49c) and walker_walk (Brax SAC on H100s:
   # 37.6 s and 36.4 s, s38 and s39), three seeds each, a machine's first compile in the first.
-  s49e) EVAL_EVERY=300000 SEEDS=1 SEED=0 train d4pg finger_turn_hard 1.0 200 \
-          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
-        for seed in 1 2; do
-          EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg finger_turn_hard 1.0 170 \
-            d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
-        done ;;
-  s49f) EVAL_EVERY=300000 SEEDS=1 SEED=0 train d4pg walker_walk 1.0 200 \
-          d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
-        for seed in 1 2; do
-          EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg walker_walk 1.0 170 \
-            d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
-        done ;;
+  s49e) alone_seeds finger_turn_hard ;;
+  s49f) alone_seeds walker_walk ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
