@@ -53,12 +53,16 @@ B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
 # ... and its sibling d4pg_b4096_lr1e-3 (session 38), and that at batch 8 192 (s41a).
 B4096_LR1E3=(--batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3)
 B8192_LR1E3=(--batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3)
-# Seeds 0-2 of d4pg_b4096_lr1e-3 one per program (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed),
-# one minute each, every 300 k steps; the first has a machine's first compile in its limit.
-alone_seeds() {  # alone_seeds TASK
-  for seed in 0 1 2; do
-    EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg "$1" 1.0 $((seed == 0 ? 200 : 170)) \
+# Seeds of d4pg_b4096_lr1e-3 one per program (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed),
+# one minute each, every 300 k steps. The first seed's limit holds a machine's first compile
+# (105 s on finger_turn_hard, 132 s on cheetah_run, s49-s50), the others' their own; each
+# evaluation takes ~3 s more of 1 000 sequential steps (s50a: 200 s cut a first seed at 33 s).
+alone_seeds() {  # alone_seeds TASK FIRST_LIMIT_S LIMIT_S SEED...
+  local task=$1 first=$2 limit=$3; shift 3
+  for seed in "$@"; do
+    EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg "$task" 1.0 "$first" \
       d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+    first=$limit
   done
 }
 # SEED=S for another seed than 0, BACKEND=warp, NUM_EVALS=N for a finer evaluation grid than
@@ -637,10 +641,20 @@ case $part in
   # evaluation, then Brax's compile; s36's H100 run was cut at 9.8 M steps), so 330 s here.
   s49d) anchor ppo cheetah_run 1.0 330 ;;
   # s49e, s49f: the one-seed protocol (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed) on
-  # finger_turn_hard (Brax PPO on an H100: 48.6 s, s49c) and walker_walk (Brax SAC on H100s:
-  # 37.6 s and 36.4 s, s38 and s39), three seeds each, a machine's first compile in the first.
-  s49e) alone_seeds finger_turn_hard ;;
-  s49f) alone_seeds walker_walk ;;
+  # finger_turn_hard (Brax PPO on H100s: 48.6 s, s49c; 50.9 s, s50a) and walker_walk (Brax SAC
+  # on H100s: 37.6 s and 36.4 s, s38 and s39). s49e: seeds 2 and 3, beside s50a's 0 and 1 (both
+  # cut by their limits; two seeds of finger_turn_hard at honest limits fill a call); s49f:
+  # seeds 0-2, a machine's first compile in the first.
+  s49e) alone_seeds finger_turn_hard 250 190 2 3 ;;
+  s49f) alone_seeds walker_walk 230 170 0 1 2 ;;
+  # s50a: the one-seed protocol on finger_turn_hard beside Brax PPO on one machine (s49c's
+  # anchor ran on another H100), two seeds, for a ~600 s call. Run in session 50 at these
+  # limits, which cut seed 0 at 33 s of training (105 s of first compile) and seed 1 at 54 s.
+  s50a) for seed in 0 1; do
+          EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg finger_turn_hard 1.0 \
+            $((seed == 0 ? 200 : 160)) d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
+        done
+        anchor ppo finger_turn_hard 1.0 210 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -653,7 +667,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
