@@ -72,7 +72,9 @@ class AnchorConfig:
   minutes: float = 0.0
   """Stop once this much training time (compile excluded) has passed (0: Brax's own budget)."""
   num_evals: int = 0
-  """Evaluations over Brax's step budget (0: Playground's count; 20 with --minutes)."""
+  """Evaluations over Brax's step budget (0: Playground's count; 20 with --minutes). PPO's
+  epoch is at least ``num_resets_per_eval`` training steps (9.8 M env steps on Playground's
+  DM Control configs): asking for more does not make its grid finer (``eval_interval``)."""
   out: str = "runs/anchors"
   """Directory that holds the run directory."""
   benchmark: str = ""
@@ -277,6 +279,27 @@ def updates_per_env_step(algo: str, config) -> float:
   return config.num_updates_per_batch / (config.batch_size * config.unroll_length * repeat)
 
 
+def eval_interval(algo: str, config) -> int:
+  """Env steps between two of Brax's evaluations: one training epoch (brax 0.14.2's loops).
+
+  PPO: an epoch is ``ceil(T / (E' R S))`` training steps of ``S = batch_size * unroll_length *
+  num_minibatches * action_repeat`` env steps each, ``R = max(num_resets_per_eval, 1)`` times,
+  where ``T = num_timesteps`` and ``E' = max(num_evals - 1, 1)``: never under ``R S`` env steps,
+  however large ``num_evals`` is (Playground's ``num_resets_per_eval = 10`` makes it 9.8 M on
+  DM Control). SAC: ``ceil((T - P) / (E' A))`` actor steps of ``A = num_envs * action_repeat``,
+  after a prefill ``P`` of ``ceil(min_replay_size / num_envs)`` actor steps.
+  """
+  repeat = config.get("action_repeat", 1)
+  after_init = max(config.num_evals - 1, 1)
+  if algo == "sac":
+    per_step = config.num_envs * repeat
+    prefill = -(-config.min_replay_size // config.num_envs) * per_step
+    return -(-(config.num_timesteps - prefill) // (after_init * per_step)) * per_step
+  per_step = config.batch_size * config.unroll_length * config.num_minibatches * repeat
+  resets = max(config.get("num_resets_per_eval", 0), 1)
+  return -(-config.num_timesteps // (after_init * per_step * resets)) * resets * per_step
+
+
 def estimate_compile_s(intervals: list[tuple[int, float]]) -> float:
   """Compile time in the first interval: its time minus its steps at the later steady rate.
 
@@ -312,6 +335,7 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
   eval_env = dm_control_suite.load(spec.source_name, config_overrides={"impl": impl})
 
   train, ignored = _trainer(cfg.algo, config)
+  interval = eval_interval(cfg.algo, config)
   variant = f"brax_{cfg.algo}"
   d = _run_dir(cfg)
   if (d / logs.METRICS).exists():
@@ -332,7 +356,8 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
   t = time.perf_counter()
   # Brax compiles inside its first epoch and reports nothing until then: say where time goes.
   print(f"[{variant} {cfg.task}] start-up done {t - started:.1f} s after the call; Brax now "
-        "compiles and runs its first epoch", file=sys.stderr, flush=True)
+        f"compiles and runs its first epoch (it evaluates every {interval:,} env steps)",
+        file=sys.stderr, flush=True)
   previous = signal.signal(signal.SIGTERM, _raise_interrupt)  # a time limit's kill: keep logs
   try:
     with _brax_shims():

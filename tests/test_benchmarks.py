@@ -39,6 +39,26 @@ def test_updates_per_env_step_by_hand():
   assert anchor_brax.updates_per_env_step("ppo", ppo) == (16 * 32) / (32 * 1024 * 30 * 2)
 
 
+def test_eval_interval_by_hand():
+  """The grids s50's and s38's anchors logged. cheetah_run's PPO: 60 M steps, 20 evaluations,
+  10 resets per evaluation of 1024 x 30 x 32 = 983 040 steps: ceil(60e6 / (19 * 9 830 400))
+  = 1 training step a reset, 9 830 400 env steps apart, and no finer at 80 evaluations.
+  walker_walk's SAC: 128 envs, 5 M steps after a prefill of 64 x 128 = 8 192:
+  ceil(4 991 808 / (19 * 128)) = 2 053 actor steps, 262 784 env steps apart."""
+  import ml_collections
+  ppo = ml_collections.ConfigDict({"batch_size": 1024, "unroll_length": 30, "num_minibatches": 32,
+                                   "num_timesteps": 60_000_000, "num_evals": 20,
+                                   "num_resets_per_eval": 10, "action_repeat": 1})
+  assert anchor_brax.eval_interval("ppo", ppo) == 9_830_400
+  ppo.num_evals = 80
+  assert anchor_brax.eval_interval("ppo", ppo) == 9_830_400
+  ppo.num_resets_per_eval = 0  # no resets: the epoch's floor is one training step
+  assert anchor_brax.eval_interval("ppo", ppo) == 983_040  # ceil(60e6 / (79 * 983 040)) = 1
+  sac = ml_collections.ConfigDict({"num_envs": 128, "min_replay_size": 8192,
+                                   "num_timesteps": 5_000_000, "num_evals": 20})
+  assert anchor_brax.eval_interval("sac", sac) == 262_784
+
+
 def test_recorder_takes_compilation_out(tmp_path):
   """Brax's walltime includes the first interval's compile; the lines written do not, and the
   first line waits until the second interval shows the steady rate."""
