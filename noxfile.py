@@ -106,6 +106,12 @@ def bench_learner(session):
   session.run("python", "-m", "benchmarks.bench_learner", *session.posargs)
 
 
+@nox.session(name="bench-eval")
+def bench_eval(session):
+  session.install("-e", ".")
+  session.run("python", "-m", "benchmarks.bench_eval", *session.posargs)
+
+
 @nox.session(name="anchor-brax")
 def anchor_brax(session):
   session.install("-e", ".")

@@ -66,7 +66,8 @@ alone_seeds() {  # alone_seeds TASK FIRST_LIMIT_S LIMIT_S SEED...
   done
 }
 # SEED=S for another seed than 0, BACKEND=warp, NUM_EVALS=N for a finer evaluation grid than
-# the 20 over Brax's step budget that --minutes gives (evaluation is outside the clock).
+# the 20 over Brax's step budget that --minutes gives (evaluation is outside the clock); SAC's
+# only: PPO's epoch under Playground's config is 9.8 M env steps at least (eval_interval).
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
@@ -655,6 +656,12 @@ case $part in
             $((seed == 0 ? 200 : 160)) d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
         done
         anchor ppo finger_turn_hard 1.0 210 ;;
+  # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
+  # the harness now evaluates through (on a CPU 1.15-1.20x on cartpole_swingup and
+  # finger_turn_hard, 0.96-1.00x on the others, results/2026-12-24-cpu-s50/); on an H100
+  # finger_turn_hard's evaluations took ~3 s each (s50a). Eight compiles of ~15-25 s.
+  s50b) timeout 300 python -m benchmarks.bench_eval --tasks cartpole_swingup finger_turn_hard \
+          cheetah_run walker_walk --out "$out/bench_eval.json" > "$out/bench_eval.log" 2>&1 ;;
   # s46a: what vmapped seeds cost one another, without training: bench_learner's learner rows
   # (batch 4 096, prioritized and uniform) and loop split (K = 1 024, batch 4 096) at 1 and 3
   # seeds in one program, on one machine, for the two tasks of s45c and s45d.
@@ -667,7 +674,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

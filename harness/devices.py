@@ -92,6 +92,24 @@ def choose_count(requested: int, sizes: Mapping[str, int], available: int,
   return requested
 
 
+def per_seed(fn):
+  """``fn`` of one seed's arguments over arguments whose every leaf is stacked by seed: a vmap
+  named ``SEED_AXIS`` or, at one seed, ``fn`` itself on that seed, its outputs given the seed
+  axis back, as ``Layout.over_seeds`` runs the iteration (which also keeps the leaves that
+  have no seed axis). Evaluation goes through it: on a CPU one seed's evaluation ran 1.15-1.20x
+  as long under a vmap of one on cartpole_swingup and finger_turn_hard, 0.96-1.00x on
+  cheetah_run and walker_walk, and compiled 1.3-1.6x as long on all four
+  (``benchmarks.bench_eval``, benchmarks/results/2026-12-24-cpu-s50/).
+  """
+  vmapped = jax.vmap(fn, axis_name=SEED_AXIS)
+
+  def over(*args):
+    if {np.shape(x)[0] for x in jax.tree.leaves(args)} != {1}:
+      return vmapped(*args)
+    return jax.tree.map(lambda x: x[None], fn(*jax.tree.map(lambda x: x[0], args)))
+  return over
+
+
 @dataclasses.dataclass(frozen=True)
 class Layout:
   """An algorithm's programs on ``mesh``; no mesh is the single-device program."""

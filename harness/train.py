@@ -33,7 +33,6 @@ from harness.evaluation import evaluate
 from harness.meta import meta as make_meta
 from harness.progress import Progress
 from tasks import get_task, make_env
-from tasks.env import SEED_AXIS
 from tasks.registry import check_backend
 
 ProgressFn = Callable[[int, dict[str, Any]], None]
@@ -143,8 +142,8 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
       _write_dir(d, config)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
   init, step = layout.init_program(), layout.step_program()
-  eval_fn = jax.jit(jax.vmap(lambda p, k: evaluate(env, algo.policy, p, k, run.eval_envs),
-                             axis_name=SEED_AXIS))
+  eval_fn = jax.jit(devices.per_seed(lambda p, k: evaluate(env, algo.policy, p, k,
+                                                            run.eval_envs)))
 
   # Compile time is counted apart from training and evaluation: the init program (compiled
   # and run once), the training iteration and the evaluation. The iteration's alone is

@@ -12,7 +12,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks import anchor_brax, bench_learner, bench_ppo_step, bench_sim, trace_split
+from benchmarks import (anchor_brax, bench_eval, bench_learner, bench_ppo_step, bench_sim,
+                        trace_split)
 from helpers import ToyState, make_toy_env
 from harness import logs
 from reports.runs import load_runs
@@ -302,6 +303,24 @@ def test_bench_ppo_step_writes_both_sides(tmp_path):
     assert row["gflop"] > 0 and row["fusions"] > 0 and row["median_ms"] > 0
   assert ours["median_vs_brax"] == pytest.approx(ours["median_ms"] / brax["median_ms"],
                                                   rel=1e-2)
+
+
+def test_bench_eval_times_both_programs_on_the_same_returns(tmp_path):
+  out = tmp_path / "eval.json"
+  assert bench_eval.main(["--tasks", "cartpole_swingup", "--envs", "2", "--repeats", "1",
+                          "--out", str(out)]) == 0
+  (row,) = json.loads(out.read_text())["rows"]
+  assert row["returns_equal"] and row["steps"] == 1000
+  assert row["per_seed_s"] > 0 and row["vmap_of_one_s"] > 0
+  assert row["ratio_vmap_of_one"] == pytest.approx(row["vmap_of_one_s"] / row["per_seed_s"])
+
+
+@pytest.mark.parametrize("task,valid", [("no_such_task", "cartpole_swingup"), ("hopper", "brax")])
+def test_bench_eval_names_the_valid_choices(task, valid, capsys):
+  """An unknown task, or one its backend cannot run, stops before any compile."""
+  with pytest.raises(SystemExit) as e:
+    bench_eval.main(["--tasks", task])
+  assert e.value.code == 2 and valid in capsys.readouterr().err
 
 
 _HLO = """HloModule jit_step, entry_computation_layout={(f32[4]{0})->f32[4]{0}}

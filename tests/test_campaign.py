@@ -19,7 +19,7 @@ import subprocess
 import pytest
 import tyro
 
-from benchmarks import anchor_brax, bench_learner, bench_ppo_step, bench_sim
+from benchmarks import anchor_brax, bench_eval, bench_learner, bench_ppo_step, bench_sim
 from harness import cli
 
 CAMPAIGN = pathlib.Path(__file__).parent.parent / "benchmarks" / "campaign.sh"
@@ -32,6 +32,7 @@ CALL_OVERHEAD_S = 20
 fresh machine, where session 36's s34c, 580 s of limits, was cut by the call's 595 s during
 its last command."""
 MAINS = {"benchmarks.bench_learner": bench_learner.main, "benchmarks.bench_sim": bench_sim.main,
+         "benchmarks.bench_eval": bench_eval.main,
          "benchmarks.anchor_brax": anchor_brax.main, "harness.cli": cli.main,
          "benchmarks.bench_ppo_step": bench_ppo_step.main}
 

@@ -571,6 +571,26 @@ def test_one_seed_runs_unvmapped_and_keeps_its_seed_axis():
     np.testing.assert_array_equal(metrics["vmapped"], [vmapped] * seeds)
 
 
+def test_per_seed_calls_one_seed_itself_and_vmaps_two():
+  """``per_seed`` (the evaluation's program): one seed's arguments go to ``fn`` itself
+  (``SEED_AXIS`` unbound), two seeds' through a vmap named ``SEED_AXIS``; the outputs come
+  back stacked by seed either way."""
+  def fn(params, key):
+    try:
+      vmapped = jax.lax.psum(1, tasks.env.SEED_AXIS) > 0
+    except NameError:
+      vmapped = False
+    return {"sum": jnp.sum(params["w"]) + key[0], "vmapped": jnp.float32(vmapped)}
+
+  program = jax.jit(devices.per_seed(fn))
+  for seeds, vmapped in ((1, 0.0), (2, 1.0)):
+    w = np.arange(seeds * 6.0, dtype=np.float32).reshape(seeds, 2, 3)
+    keys = np.stack([np.array([10 * s, 0], np.uint32) for s in range(seeds)])
+    out = program({"w": jnp.asarray(w)}, jnp.asarray(keys))
+    np.testing.assert_array_equal(out["sum"], w.sum(axis=(1, 2)) + keys[:, 0])
+    np.testing.assert_array_equal(out["vmapped"], [vmapped] * seeds)
+
+
 def test_resume_from_corrupt_checkpoint(d4pg_runs, tmp_path):
   """Resuming a run whose checkpoint is damaged fails with a CheckpointError before training,
   leaving its metrics and status as they were."""
