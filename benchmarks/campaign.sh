@@ -651,10 +651,7 @@ case $part in
   # s50a: the one-seed protocol on finger_turn_hard beside Brax PPO on one machine (s49c's
   # anchor ran on another H100), two seeds, for a ~600 s call. Run in session 50 at these
   # limits, which cut seed 0 at 33 s of training (105 s of first compile) and seed 1 at 54 s.
-  s50a) for seed in 0 1; do
-          EVAL_EVERY=300000 SEEDS=1 SEED=$seed train d4pg finger_turn_hard 1.0 \
-            $((seed == 0 ? 200 : 160)) d4pg_b4096_lr1e-3_1seed "${B4096_LR1E3[@]}"
-        done
+  s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
   # the harness now evaluates through (on a CPU 1.15-1.20x on cartpole_swingup and
