@@ -92,6 +92,11 @@ class RunConfig:
   def variant(self) -> str:
     return self.name or self.algo
 
+  @property
+  def seed_range(self) -> range:
+    """The seeds the run trains: ``seeds`` of them from ``seed`` on."""
+    return range(self.seed, self.seed + self.seeds)
+
   def run_name(self, seed: int) -> str:
     return f"{self.task}-{self.backend}-{self.variant}-seed{seed}"
 
@@ -100,5 +105,4 @@ class RunConfig:
     ``vmap_seeds`` off one per seed, each a run of its own seed alone (``seeds = 1``)."""
     if self.vmap_seeds or self.seeds == 1:
       return [self]
-    return [dataclasses.replace(self, seed=s, seeds=1)
-            for s in range(self.seed, self.seed + self.seeds)]
+    return [dataclasses.replace(self, seed=s, seeds=1) for s in self.seed_range]

@@ -199,7 +199,7 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
 
 
 def _run_dirs(run: RunConfig) -> list[pathlib.Path]:
-  return [pathlib.Path(run.out) / run.run_name(s) for s in range(run.seed, run.seed + run.seeds)]
+  return [pathlib.Path(run.out) / run.run_name(s) for s in run.seed_range]
 
 
 def _finished(d: pathlib.Path, run: RunConfig) -> bool:

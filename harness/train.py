@@ -85,8 +85,7 @@ def train(exp: Experiment, *, resume: bool = False,
     devices.initialize_distributed()
   dirs = []
   for program in run.programs():
-    seeds = list(range(program.seed, program.seed + program.seeds))
-    dirs += _train_group(exp, seeds, resume, progress_fn)
+    dirs += _train_group(exp, list(program.seed_range), resume, progress_fn)
   return dirs
 
 
