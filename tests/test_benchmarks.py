@@ -60,6 +60,24 @@ def test_eval_interval_by_hand():
   assert anchor_brax.eval_interval("sac", sac) == 262_784
 
 
+def test_eval_interval_is_the_grid_of_every_committed_anchor_run():
+  """Every Brax run under benchmarks/results logged its evaluations ``eval_interval`` apart
+  (after its first training epoch, which SAC's prefill lengthens)."""
+  import ml_collections
+  root = pathlib.Path(__file__).parent.parent / "benchmarks" / "results"
+  checked = 0
+  for d in sorted(root.glob("**/runs/*-brax_*")):
+    config = json.loads((d / logs.CONFIG).read_text())
+    steps = [json.loads(line)["actor_steps"] for line in (d / logs.METRICS).open()]
+    if len(steps) < 3:
+      continue
+    algo = config["algo"].removeprefix("brax_")
+    interval = anchor_brax.eval_interval(algo, ml_collections.ConfigDict(config["algo_config"]))
+    assert set(np.diff(steps[1:])) == {interval}, d
+    checked += 1
+  assert checked >= 40  # session 50 counted 45
+
+
 def test_recorder_takes_compilation_out(tmp_path):
   """Brax's walltime includes the first interval's compile; the lines written do not, and the
   first line waits until the second interval shows the steady rate."""
