@@ -1,17 +1,19 @@
-"""bench-eval: what one evaluation costs per task, the harness's program beside a vmap of one.
+"""bench-eval: what one evaluation costs per task, alone, in a batch, and under a vmap of one.
 
 The harness evaluates between training intervals, outside the training clock but inside a
-run's wall time: on one H100 each of finger_turn_hard's evaluations (10 episodes of 1 000
-steps) took ~3 s, as long as the 300 k env steps of training between two
-(``results/2026-12-24-h100-s50``), so the evaluation grid is a cost a campaign pays. Each row
-times one seed's evaluation (``harness.evaluation.evaluate`` of a freshly initialised D4PG's
-deterministic policy, ``--envs`` envs, one episode each) in two programs compiled in one
-process and run alternately: ``harness.devices.per_seed`` (the call itself on the seed, as
-the harness runs it) and a vmap of one seed named ``SEED_AXIS`` (as it ran until session 50).
-Both must return the same episode returns; the row says whether they did.
+run's wall time: on one H200 each of finger_turn_hard's evaluations (10 episodes of 1 000
+steps) took ~2.7 s and walker_walk's ~6.5 s, about as long as the 300 k env steps of training
+between two or longer (``results/2026-12-24-h200-s51``), so the evaluation grid is a cost a
+campaign pays. Each row times one seed's evaluation (``harness.evaluation.evaluate`` of a
+freshly initialised D4PG's deterministic policy, ``--envs`` envs, one episode each) in three
+programs compiled in one process and run alternately: the harness's (``harness.train.
+eval_program``) on one policy, the same on ``--batch`` policies in one call (the harness at
+``eval_batch``), and a vmap of one seed named ``SEED_AXIS`` (as it ran until session 50). All
+must return the same episode returns; the row says whether they did. ``batch_ratio`` is the
+batch's time over ``--batch`` evaluations one at a time: what ``eval_batch`` saves.
 
-  python -m benchmarks.bench_eval --tasks cartpole_swingup finger_turn_hard --repeats 7 \\
-      --out benchmarks/results/eval.json
+  python -m benchmarks.bench_eval --tasks cartpole_swingup finger_turn_hard --repeats 7 \
+      --batch 5 --out benchmarks/results/eval.json
 """
 
 from __future__ import annotations
@@ -28,14 +30,15 @@ import numpy as np
 
 from algorithms.registry import get_algorithm
 from benchmarks.common import write
-from harness import devices
+from harness import train
 from harness.evaluation import evaluate
 from tasks.registry import check_backend, get_task
 from tasks.env import SEED_AXIS, make_env
 
 
-def programs(task: str, backend: str, envs: int):
-  """(arguments, {name: compiled program}) of one seed's evaluation of ``task``."""
+def programs(task: str, backend: str, envs: int, batch: int):
+  """({name: arguments}, {name: (compiled program, compile seconds)}) of one seed's
+  evaluation of ``task``."""
   spec = get_task(task)
   env = make_env(spec, backend)
   entry = get_algorithm("d4pg")
@@ -45,35 +48,51 @@ def programs(task: str, backend: str, envs: int):
   algo = entry.build(env, config)
   keys = jnp.stack([jax.random.PRNGKey(0)])
   params = jax.vmap(algo.policy_params)(jax.vmap(algo.init)(keys))
-
-  def one(p, k):
-    return evaluate(env, algo.policy, p, k, envs)
+  harness = train.eval_program(env, algo, envs)
+  one = jax.jit(jax.vmap(lambda p, k: evaluate(env, algo.policy, p, k, envs),
+                         axis_name=SEED_AXIS))
+  batched = (jax.tree.map(lambda x: jnp.stack([x] * batch), params), jnp.stack([keys] * batch))
+  args = {"per_seed": (jax.tree.map(lambda x: x[None], params), keys[None]),
+          "batch": batched, "vmap_of_one": (params, keys)}
   compiled = {}
-  for name, fn in (("per_seed", devices.per_seed(one)),
-                   ("vmap_of_one", jax.vmap(one, axis_name=SEED_AXIS))):
+  for name, fn in (("per_seed", harness), ("batch", harness), ("vmap_of_one", one)):
     t = time.perf_counter()
-    compiled[name] = (jax.jit(fn).lower(params, keys).compile(), time.perf_counter() - t)
-  return (params, keys), compiled
+    compiled[name] = (fn.lower(*args[name]).compile(), time.perf_counter() - t)
+  return args, compiled
 
 
-def measure(task: str, backend: str, envs: int, repeats: int) -> dict:
-  args, compiled = programs(task, backend, envs)
-  returns = {name: np.asarray(jax.block_until_ready(c(*args)).returns)  # first call apart
+def _returns(name: str, result) -> np.ndarray:
+  """[seeds = 1, envs] of one evaluation; a batch's are its first policy's (all alike)."""
+  r = np.asarray(result.returns)
+  return r if name == "vmap_of_one" else r[0]
+
+
+def measure(task: str, backend: str, envs: int, repeats: int, batch: int) -> dict:
+  args, compiled = programs(task, backend, envs, batch)
+  results = {name: jax.block_until_ready(c(*args[name]))  # first call apart
              for name, (c, _) in compiled.items()}
+  returns = {name: _returns(name, r) for name, r in results.items()}
+  batch_alike = np.asarray(results["batch"].returns)
   times = {name: [] for name in compiled}
   for _ in range(repeats):
     for name, (c, _) in compiled.items():
       t = time.perf_counter()
-      jax.block_until_ready(c(*args))
+      jax.block_until_ready(c(*args[name]))
       times[name].append(time.perf_counter() - t)
   med = {name: statistics.median(t) for name, t in times.items()}
+  # Float rounding, which differs between the programs, grows over 1 000 steps of physics: on
+  # a CPU walker_walk's episodes of 10-23 came out up to 0.016 apart (session 51).
+  def close(a, b):
+    return np.allclose(a, b, rtol=1e-3, atol=0.05)
+  equal = (all(close(returns[name], returns["per_seed"]) for name in returns)
+           and close(batch_alike, batch_alike[:1]))
   return {"task": task, "backend": backend, "envs": envs, "repeats": repeats,
-          "steps": get_task(task).episode_length,
+          "steps": get_task(task).episode_length, "batch": batch,
           **{f"{name}_s": med[name] for name in compiled},
           **{f"{name}_compile_s": s for name, (_, s) in compiled.items()},
           "ratio_vmap_of_one": med["vmap_of_one"] / med["per_seed"],
-          "returns_equal": bool(np.allclose(returns["vmap_of_one"], returns["per_seed"],
-                                            rtol=1e-4, atol=1e-3)),
+          "batch_ratio": med["batch"] / (batch * med["per_seed"]),
+          "returns_equal": bool(equal),
           "return_mean": float(returns["per_seed"].mean())}
 
 
@@ -83,6 +102,8 @@ def main(argv=None) -> int:
   p.add_argument("--backend", default="mjx", choices=["mjx", "warp", "brax"])
   p.add_argument("--envs", type=int, default=10, help="eval envs (the harness's eval_envs)")
   p.add_argument("--repeats", type=int, default=7, help="timed calls of each, alternating")
+  p.add_argument("--batch", type=int, default=5,
+                 help="policies evaluated in one call (the harness's eval_batch)")
   p.add_argument("--out", default=None, help="JSON file for the results")
   a = p.parse_args(argv)
   try:
@@ -90,16 +111,17 @@ def main(argv=None) -> int:
       check_backend(get_task(task), a.backend)  # fails here, naming the valid choices
   except ValueError as e:
     p.error(str(e))
-  if a.envs < 1 or a.repeats < 1:
-    p.error("--envs and --repeats must be >= 1")
+  if a.envs < 1 or a.repeats < 1 or a.batch < 2:
+    p.error("--envs and --repeats must be >= 1, --batch >= 2")
   rows = []
   command = "python -m benchmarks.bench_eval " + " ".join(argv or sys.argv[1:])
   for task in a.tasks:
-    rows.append(measure(task, a.backend, a.envs, a.repeats))
+    rows.append(measure(task, a.backend, a.envs, a.repeats, a.batch))
     write(a.out, "bench-eval", rows, command, echo=False)
     r = rows[-1]
-    print(f"{task}: per_seed {r['per_seed_s'] * 1e3:.1f} ms, vmap of one "
-          f"{r['vmap_of_one_s'] * 1e3:.1f} ms ({r['ratio_vmap_of_one']:.2f}x); returns "
+    print(f"{task}: per_seed {r['per_seed_s'] * 1e3:.1f} ms, {a.batch} in one call "
+          f"{r['batch_s'] * 1e3:.1f} ms ({r['batch_ratio']:.2f}x of one at a time), vmap of "
+          f"one {r['vmap_of_one_s'] * 1e3:.1f} ms ({r['ratio_vmap_of_one']:.2f}x); returns "
           f"{'equal' if r['returns_equal'] else 'DIFFER'}", file=sys.stderr, flush=True)
   write(a.out, "bench-eval", rows, command)
   return 0

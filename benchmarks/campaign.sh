@@ -39,11 +39,14 @@ date -u +%FT%TZ > "$out/date.txt"
 # Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
 # per-seed speed, SEED=S for its seed; BACKEND=warp for warp). EVAL_EVERY=N for fewer
 # evaluations: PPO evaluates after every iteration that passes a multiple of N, and on
-# walker_walk each evaluation costs 6.5 s (session 28).
+# walker_walk each evaluation costs 6.5 s (session 28). EVAL_BATCH=N evaluates N policies in
+# one call (--eval-batch; the same lines, written later): an evaluation is latency-bound on a
+# card (s51: ~2.7 s on finger_turn_hard, ~6.5 s on walker_walk on an H200).
 train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
   local name=${5:-$1}
   timeout "$4" python -m harness.cli train --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
     --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every "${EVAL_EVERY:-200000}" \
+    ${EVAL_BATCH:+--eval-batch "$EVAL_BATCH"} \
     --out $runs --benchmark suite --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain --name "$name" \
     ${SEED:+--seed "$SEED"} "${@:6}" > "$out/${name}_$2${SEED:+_seed$SEED}.log" 2>&1
   pack
@@ -651,8 +654,16 @@ case $part in
   # s50a: the one-seed protocol on finger_turn_hard beside Brax PPO on one machine (s49c's
   # anchor ran on another H100), two seeds, for a ~600 s call. Run in session 50 at these
   # limits, which cut seed 0 at 33 s of training (105 s of first compile) and seed 1 at 54 s.
-  # s51a: walker_walk seeds 0-1 of s49f, for the last ~450 s of session 51's budget.
+  # s51a: walker_walk seeds 0-1 of s49f, for the last ~450 s of session 51's budget (cut at
+  # 39.6 s and 45.7 s of training: a 90 s first compile, ~6.5 s per evaluation).
   s51a) alone_seeds walker_walk 220 160 0 1 ;;
+  # s51b: what --eval-batch saves on a card: bench_eval's one policy, 5 in one call and the
+  # vmap of one, on the two tasks whose evaluations cost most (s51: ~2.7 s and ~6.5 s).
+  s51b) timeout 240 python -m benchmarks.bench_eval --tasks finger_turn_hard walker_walk \
+          --batch 5 --repeats 5 --out "$out/bench_eval.json" > "$out/bench_eval.log" 2>&1 ;;
+  # s51c: walker_walk's one-seed seeds 2 and 3 (s51a ran 0 and 1 on an H200), five
+  # evaluations per call: ~20 s of evaluation in a run where s51a's took 75-80 s.
+  s51c) EVAL_BATCH=5 alone_seeds walker_walk 190 130 2 3 ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
@@ -673,7 +684,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

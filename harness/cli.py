@@ -165,9 +165,11 @@ def _train(run, algo_config) -> None:
     print(d)
 
 
-_RESUME_OVERRIDES = {"env_steps": int, "minutes": float, "progress": str, "devices": int}
-"""RunConfig fields that may be given beside --resume: the budget, the display and the device
-count (checkpoints hold whole arrays, whatever the devices that wrote them)."""
+_RESUME_OVERRIDES = {"env_steps": int, "minutes": float, "progress": str, "devices": int,
+                     "eval_batch": int}
+"""RunConfig fields that may be given beside --resume: the budget, the display, the device
+count (checkpoints hold whole arrays, whatever the devices that wrote them) and how many
+evaluations run together (the lines are the same)."""
 
 
 def _resume_overrides(argv: Sequence[str]) -> dict:

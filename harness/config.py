@@ -47,6 +47,14 @@ class RunConfig:
   """Actor steps between evaluations of the deterministic policy (also at the end)."""
   eval_envs: int = 10
   """Parallel evaluation episodes (full episodes, no exploration noise)."""
+  eval_batch: int = 1
+  """Policy snapshots evaluated together, in one program: each evaluation's policy is kept
+  when its turn comes and its lines are written once that many wait (and at the run's end or
+  an interruption; a checkpoint waits with them). On a GPU an evaluation is latency-bound
+  (1 000 sequential steps: ~2.7 s on finger_turn_hard, ~6.5 s on walker_walk on an H200), so
+  N snapshots take about the time of one; every line and its clock are the same, its return
+  up to float rounding (the batch is a vmap over the policies; README, "The run-directory
+  format"). Only the lines come later, and a crash loses those that wait."""
   log_every: int = 0
   """Actor steps between training-metric lines (0: at each evaluation only)."""
   checkpoint_every: int = 0
@@ -78,8 +86,9 @@ class RunConfig:
       raise ValueError(f"env_steps must be > 0, got {self.env_steps}")
     if self.minutes < 0:
       raise ValueError(f"minutes must be >= 0, got {self.minutes}")
-    if self.eval_every <= 0 or self.eval_envs < 1:
-      raise ValueError("eval_every must be > 0 and eval_envs >= 1")
+    if self.eval_every <= 0 or self.eval_envs < 1 or self.eval_batch < 1:
+      raise ValueError("eval_every must be > 0, eval_envs and eval_batch >= 1, got "
+                       f"{self.eval_every}, {self.eval_envs} and {self.eval_batch}")
     if self.log_every < 0 or self.checkpoint_every < 0:
       raise ValueError("log_every and checkpoint_every must be >= 0")
     if self.distributed and self.backend == "warp":

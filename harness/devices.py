@@ -99,9 +99,21 @@ def per_seed(fn):
   have no seed axis). Evaluation goes through it: on a CPU one seed's evaluation ran 1.15-1.20x
   as long under a vmap of one on cartpole_swingup and finger_turn_hard, 0.96-1.00x on
   cheetah_run and walker_walk, and compiled 1.3-1.6x as long on all four
-  (``benchmarks.bench_eval``, benchmarks/results/2026-12-24-cpu-s50/).
+  (``benchmarks.bench_eval``, benchmarks/results/2026-12-24-cpu-s50/; on an H200 it ran
+  0.99-1.01x as long, compiled 0.89-0.98x, 2026-12-24-h200-s51/).
   """
-  vmapped = jax.vmap(fn, axis_name=SEED_AXIS)
+  return over_leading(fn, SEED_AXIS)
+
+
+def over_leading(fn, axis_name: str | None = None):
+  """``fn`` mapped over the leading axis of every leaf of its arguments: a vmap (named
+  ``axis_name``), or where that axis has size 1 ``fn`` itself on the one slice, its outputs
+  given the axis back. The choice is made when traced, from the arguments' shapes.
+
+  >>> over_leading(jnp.sum)(jnp.ones((1, 3)))  # no vmap of one
+  Array([3.], dtype=float32)
+  """
+  vmapped = jax.vmap(fn, axis_name=axis_name)
 
   def over(*args):
     if {np.shape(x)[0] for x in jax.tree.leaves(args)} != {1}:

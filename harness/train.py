@@ -117,6 +117,14 @@ def _use_compile_cache(run: RunConfig) -> None:
   compilation_cache.reset_cache()  # JAX decides on its cache once, at the first compile
 
 
+def eval_program(env, algo, eval_envs: int):
+  """The evaluation as the harness jits it: policy params stacked [snapshots, seeds, ...] and
+  keys [snapshots, seeds, 2] in, ``EvalResult`` [snapshots, seeds, eval_envs] out. One
+  snapshot (``eval_batch`` 1) or one seed runs without a vmap of one."""
+  return jax.jit(devices.over_leading(devices.per_seed(
+      lambda p, k: evaluate(env, algo.policy, p, k, eval_envs))))
+
+
 def _timed(fn: Callable[[], Any]) -> tuple[Any, float]:
   """``fn()`` and the seconds it took."""
   t0 = time.perf_counter()
@@ -141,8 +149,7 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
       _write_dir(d, config)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
   init, step = layout.init_program(), layout.step_program()
-  eval_fn = jax.jit(devices.per_seed(lambda p, k: evaluate(env, algo.policy, p, k,
-                                                            run.eval_envs)))
+  eval_fn = eval_program(env, algo, run.eval_envs)
 
   # Compile time is counted apart from training and evaluation: the init program (compiled
   # and run once), the training iteration and the evaluation. The iteration's alone is
@@ -153,8 +160,9 @@ def _train_group(exp: Experiment, seeds: list[int], resume: bool,
     host, start_iteration = _load_group(dirs, layout.to_host(state), layout)
     state = layout.place(host)
   compiled, compile_step_s = _timed(lambda: layout.dispatch(step.lower(state).compile()))
+  snapshots = [layout.local(jax.vmap(algo.policy_params)(state))] * run.eval_batch
   eval_compiled, compile_eval_s = _timed(lambda: eval_fn.lower(
-      layout.local(jax.vmap(algo.policy_params)(state)), keys).compile())
+      _stack(snapshots), jnp.stack([keys] * run.eval_batch)).compile())
   compile_s = init_s + compile_step_s + compile_eval_s
 
   for d in dirs if main else ():
@@ -196,6 +204,22 @@ def _fan_out(*fns: ProgressFn | None) -> ProgressFn | None:
 
 
 @dataclasses.dataclass
+class _Held:
+  """A log point whose lines wait for their evaluation (``RunConfig.eval_batch``)."""
+  iteration: int
+  steps: int
+  learner_steps: np.ndarray
+  """[seeds] at the log point."""
+  wall_clock_s: float
+  train_metrics: dict[str, np.ndarray]
+  rates: dict[str, float]
+  snapshot: Any = None
+  """The policy to evaluate, copied on the device (the next iteration donates the state);
+  None for a line without evaluation (and on processes other than 0)."""
+  evaluated: bool = False
+
+
+@dataclasses.dataclass
 class _Loop:
   exp: Experiment
   algo: Any
@@ -213,6 +237,9 @@ class _Loop:
   progress_fn: ProgressFn | None
   wall_clock_s: float = 0.0
   eval_s: float = 0.0
+  held: list[_Held] = dataclasses.field(default_factory=list)
+  checkpoint_due: bool = False
+  """A checkpoint came due while lines were held: it is written once they are."""
 
   def run(self, state, iteration: int, stop) -> None:
     run, per_iter = self.exp.run, self.algo.steps_per_iteration
@@ -224,7 +251,9 @@ class _Loop:
                      + (f" on {self.layout.count} devices" if self.layout.count > 1 else ""))
     pending: list[dict] = []
     if iteration == 0:  # the untrained policy: every curve starts from its own floor
-      self._write_lines(state, 0, {}, self._evaluate(state, 0), {})
+      self._hold(state, 0, {}, {}, evaluate=True)
+      if self._batch_full():
+        self._flush(state, 0, progress)
     last_log = (iteration, self.wall_clock_s, _learner_steps(state))
     try:
       tic = time.perf_counter()
@@ -248,19 +277,22 @@ class _Loop:
           self.wall_clock_s += time.perf_counter() - tic
           stacked = _stack_metrics(pending)
           pending = []
-          self._check_finite(stacked, state, steps, per_iter)
+          try:
+            self._check_finite(stacked, state, steps, per_iter)
+          except NonFiniteError:
+            self._flush(None, iteration, progress)  # the held policies were finite
+            raise
           train_metrics = _nanmean(stacked)
           evaluate_now = done or stopping or _crossed(iteration, per_iter, run.eval_every)
-          eval_result = self._evaluate(state, iteration) if evaluate_now else None
           d_iter, d_wall = iteration - last_log[0], self.wall_clock_s - last_log[1]
           rates = {"env_steps_per_s": d_iter * per_iter / max(d_wall, 1e-9),
                    "updates_per_s": _learner_rate(state, last_log[2], d_wall)}
           last_log = (iteration, self.wall_clock_s, _learner_steps(state))
-          lines = self._write_lines(state, steps, train_metrics, eval_result, rates)
-          if evaluate_now or _crossed(iteration, per_iter, run.checkpoint_every):
-            self._checkpoint(state, iteration)
-          if lines:
-            progress.update(steps, _info(lines, rates), line=True)
+          self._hold(state, iteration, train_metrics, rates, evaluate=evaluate_now)
+          self.checkpoint_due |= evaluate_now or _crossed(iteration, per_iter,
+                                                          run.checkpoint_every)
+          if done or stopping or self._batch_full():
+            self._flush(state, iteration, progress)
           if stopping:
             raise Interrupted(
                 f"interrupted at {steps} actor steps; resume with: d4pg-bench train --resume "
@@ -294,33 +326,65 @@ class _Loop:
       tmp.write_text("".join(logs.json_line(r) + "\n" for r in rows))
       tmp.replace(d / logs.METRICS)
 
-  def _evaluate(self, state, iteration: int):
-    if not self.main:
-      return None
-    t = time.perf_counter()
-    keys = jnp.stack([jax.random.fold_in(jax.random.PRNGKey(s), 10_000_019 + iteration)
-                      for s in self.seeds])
-    params = self.layout.local(jax.vmap(self.algo.policy_params)(state))
-    result = jax.device_get(self.eval_fn(params, keys))
-    self.eval_s += time.perf_counter() - t
-    return result
+  def _hold(self, state, iteration: int, train_metrics, rates, evaluate: bool) -> None:
+    snapshot = None
+    if evaluate and self.main:
+      snapshot = jax.tree.map(jnp.copy, self.layout.local(
+          jax.vmap(self.algo.policy_params)(state)))
+    self.held.append(_Held(iteration, iteration * self.algo.steps_per_iteration,
+                           np.asarray(jax.device_get(state.learner_steps)), self.wall_clock_s,
+                           train_metrics, rates, snapshot, evaluated=evaluate))
 
-  def _write_lines(self, state, steps, train_metrics, eval_result, rates) -> list[dict]:
+  def _batch_full(self) -> bool:
+    """Whether the held lines are written now: ``eval_batch`` evaluations wait, or none does
+    (a line of training metrics alone waits for nothing). Every process decides alike."""
+    waiting = sum(h.evaluated for h in self.held)
+    return waiting == 0 or waiting >= self.exp.run.eval_batch
+
+  def _flush(self, state, iteration: int, progress: Progress) -> None:
+    """Evaluates the held policies in one program, writes the held lines in order, then the
+    checkpoint that came due meanwhile (none without ``state``): a resumed run's log then
+    has every line up to its checkpoint."""
+    held, self.held = self.held, []
+    results, seconds = self._evaluate([h for h in held if h.snapshot is not None])
+    share = seconds / max(len(results), 1)  # each line's part of the batch's evaluation time
+    for h in held:
+      result = results.pop(0) if h.snapshot is not None else None
+      self.eval_s += share if result is not None else 0.0
+      lines = self._write_lines(h, result)
+      if lines and h.rates:
+        progress.update(h.steps, _info(lines, h.rates), line=True)
+    if state is not None and self.checkpoint_due:
+      self._checkpoint(state, iteration)
+      self.checkpoint_due = False
+
+  def _evaluate(self, held: list[_Held]) -> tuple[list[np.ndarray], float]:
+    """Each held policy's [seeds, eval_envs] returns, from one call of the compiled
+    evaluation (padded with the last policy to its ``eval_batch``), and the seconds it took."""
+    if not held:
+      return [], 0.0
+    t = time.perf_counter()
+    padded = held + held[-1:] * (self.exp.run.eval_batch - len(held))
+    keys = jnp.stack([_eval_keys(self.seeds, h.iteration) for h in padded])
+    returns = np.asarray(jax.device_get(
+        self.eval_fn(_stack([h.snapshot for h in padded]), keys).returns))
+    return list(returns[:len(held)]), time.perf_counter() - t
+
+  def _write_lines(self, held: _Held, returns: np.ndarray | None) -> list[dict]:
     if not self.main:
       return []
-    learner = np.asarray(jax.device_get(state.learner_steps))
     lines = []
     for i, d in enumerate(self.dirs):
-      line = {"actor_steps": int(steps), "learner_steps": int(learner[i]),
-              "wall_clock_s": self.wall_clock_s, "compile_s": self.compile_s,
+      line = {"actor_steps": held.steps, "learner_steps": int(held.learner_steps[i]),
+              "wall_clock_s": held.wall_clock_s, "compile_s": self.compile_s,
               "compile_step_s": self.compile_step_s,
               "eval_s": self.eval_s,
               # null where no interval was timed (the initial evaluation line)
-              "env_steps_per_s": rates.get("env_steps_per_s"),
-              "updates_per_s": rates.get("updates_per_s"),
-              **{f"train/{k}": _finite_or_none(v[i]) for k, v in train_metrics.items()}}
-      if eval_result is not None:
-        r = np.asarray(eval_result.returns[i])
+              "env_steps_per_s": held.rates.get("env_steps_per_s"),
+              "updates_per_s": held.rates.get("updates_per_s"),
+              **{f"train/{k}": _finite_or_none(v[i]) for k, v in held.train_metrics.items()}}
+      if returns is not None:
+        r = returns[i]
         line.update(eval_return_mean=float(r.mean()), eval_return_std=float(r.std()),
                     eval_return_count=int(r.size))
       logs.append_jsonl(d / logs.METRICS, line)
@@ -354,11 +418,17 @@ class _Loop:
       raise NonFiniteError(
           f"non-finite {', '.join('train/' + k for k in bad)} at actor step {steps} (first at "
           f"step {first}, seeds {seeds}; the window's metrics are in each run's {DIVERGENCE}); "
-          f"the last good checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+          f"{self._kept()}")
     params = self.layout.local(jax.vmap(self.algo.policy_params)(state))
     if not all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree.leaves(params)):
-      raise NonFiniteError(f"non-finite policy parameters at actor step {steps}; the last good "
-                           f"checkpoint is kept in {self.dirs[0] / checkpoint.FILE}")
+      raise NonFiniteError(f"non-finite policy parameters at actor step {steps}; "
+                           f"{self._kept()}")
+
+  def _kept(self) -> str:
+    path = self.dirs[0] / checkpoint.FILE
+    if path.is_file():
+      return f"the last good checkpoint is kept in {path}"
+    return f"no checkpoint was written before it (none in {path.parent})"
 
 
 DIVERGENCE = "divergence.json"
@@ -434,6 +504,17 @@ def _set_status(d: pathlib.Path, status: str, error: str = "") -> None:
 def _crossed(iteration: int, per_iter: int, every: int) -> bool:
   """Whether this iteration's actor steps crossed a multiple of ``every``."""
   return every > 0 and (iteration * per_iter) // every > ((iteration - 1) * per_iter) // every
+
+
+def _eval_keys(seeds: Sequence[int], iteration: int) -> jax.Array:
+  """[seeds, 2]: each seed's evaluation key at ``iteration``, whatever the batch it runs in."""
+  return jnp.stack([jax.random.fold_in(jax.random.PRNGKey(s), 10_000_019 + iteration)
+                    for s in seeds])
+
+
+def _stack(trees: Sequence[Any]) -> Any:
+  """The trees stacked leaf by leaf on a new leading axis."""
+  return jax.tree.map(lambda *xs: jnp.stack(xs), *trees)
 
 
 def _stack_metrics(pending: list[dict]) -> dict[str, np.ndarray]:

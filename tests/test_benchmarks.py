@@ -323,14 +323,21 @@ def test_bench_ppo_step_writes_both_sides(tmp_path):
                                                   rel=1e-2)
 
 
-def test_bench_eval_times_both_programs_on_the_same_returns(tmp_path):
+def test_bench_eval_times_the_three_programs_on_the_same_returns(tmp_path):
   out = tmp_path / "eval.json"
   assert bench_eval.main(["--tasks", "cartpole_swingup", "--envs", "2", "--repeats", "1",
-                          "--out", str(out)]) == 0
+                          "--batch", "3", "--out", str(out)]) == 0
   (row,) = json.loads(out.read_text())["rows"]
-  assert row["returns_equal"] and row["steps"] == 1000
-  assert row["per_seed_s"] > 0 and row["vmap_of_one_s"] > 0
+  assert row["returns_equal"] and row["steps"] == 1000 and row["batch"] == 3
+  assert row["per_seed_s"] > 0 and row["vmap_of_one_s"] > 0 and row["batch_s"] > 0
   assert row["ratio_vmap_of_one"] == pytest.approx(row["vmap_of_one_s"] / row["per_seed_s"])
+  assert row["batch_ratio"] == pytest.approx(row["batch_s"] / (3 * row["per_seed_s"]))
+
+
+def test_bench_eval_needs_a_batch_of_two(capsys):
+  with pytest.raises(SystemExit) as e:
+    bench_eval.main(["--tasks", "cartpole_swingup", "--batch", "1"])
+  assert e.value.code == 2 and "--batch >= 2" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("task,valid", [("no_such_task", "cartpole_swingup"), ("hopper", "brax")])

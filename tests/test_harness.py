@@ -306,7 +306,8 @@ def test_cli_unknown_choice(flags, expected, tmp_path, capsys, monkeypatch):
                                                         "replay_size (4000)"),
     (["--n-step", "0"], "n_step must be >= 1, got 0"),
     (["--env-steps", "0"], "env_steps must be > 0, got 0"),
-], ids=["atoms", "support", "batch", "n-step", "env-steps"])
+    (["--eval-batch", "0"], "eval_envs and eval_batch >= 1, got 20000, 10 and 0"),
+], ids=["atoms", "support", "batch", "n-step", "env-steps", "eval-batch"])
 def test_cli_impossible_hyperparameters(flags, expected, tmp_path, capsys):
   """A config's own check fails as one error line (not tyro's multi-line box), exit 2, and no
   run directory is created."""
@@ -410,6 +411,32 @@ def test_cli_resume_with_new_budget(d4pg_runs, cli):
   assert _status(c) == "finished"
 
 
+def test_batched_evaluations_write_the_same_lines(d4pg_runs, tmp_path):
+  """eval_batch = 2 to N, resumed at eval_batch = 3 to N + M (a last batch of one policy,
+  padded): the same checkpoint, evaluation lines and training clock as the one-go run that
+  evaluated each policy on its own; the resumed log repeats no line and its evaluation clock
+  only grows."""
+  _, b, _ = d4pg_runs
+  def exp(env_steps, eval_batch):
+    e = _d4pg(tmp_path, env_steps)
+    return dataclasses.replace(e, run=dataclasses.replace(e.run, eval_batch=eval_batch))
+
+  (d,) = train_lib.train(exp(N, 2))  # evaluations at 0 and 320 in one call, then 640
+  assert _arrays(d)[0] == N // 16
+  train_lib.train(exp(N + M, 3), resume=True)  # 960 alone
+  _assert_same_checkpoint(d, b)
+  got, want = _evals(d), _evals(b)
+  assert [e[:2] for e in got] == [e[:2] for e in want]
+  assert [e[0] for e in got] == [0, 320, 640, 960]
+  # float rounding apart (the batch is a vmap over the policies): returns of 0.01-5 here
+  np.testing.assert_allclose([e[2:] for e in got], [e[2:] for e in want], rtol=0, atol=1e-4)
+  lines, one_go = logs.read_metrics(d / logs.METRICS), logs.read_metrics(b / logs.METRICS)
+  assert [r["actor_steps"] for r in lines] == [r["actor_steps"] for r in one_go]
+  assert all(r["wall_clock_s"] > 0 for r in lines[1:])
+  eval_s = [r["eval_s"] for r in lines]
+  assert eval_s == sorted(eval_s) and eval_s[0] > 0
+
+
 # ---------------------------------------------------------------- interruption
 
 
@@ -451,9 +478,13 @@ def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path):
 # ---------------------------------------------------------------- failures
 
 
-def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path, monkeypatch):
+@pytest.mark.parametrize("eval_batch", [1, 3])
+def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path, monkeypatch,
+                                                         eval_batch):
   """Parameters that turn NaN after the first checkpoint stop the run with a NonFiniteError
-  naming the actor step and the quantity; status 'failed'; the checkpoint before is kept."""
+  naming the actor step and the quantity; status 'failed'; the checkpoint before is kept. With
+  eval_batch = 3 the evaluations at 0 and 320 steps still wait, and their checkpoint with
+  them: the failure writes their lines, and says that no checkpoint was written."""
   run_loop = train_lib._Loop.run
 
   def poisoned_run(self, state, iteration, stop):
@@ -469,15 +500,18 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
     return run_loop(self, state, iteration, stop)
 
   monkeypatch.setattr(train_lib._Loop, "run", poisoned_run)
+  exp = _d4pg(tmp_path, N)
+  exp = dataclasses.replace(exp, run=dataclasses.replace(exp.run, eval_batch=eval_batch))
   with pytest.raises(train_lib.NonFiniteError) as e:
-    train_lib.train(_d4pg(tmp_path, N))
+    train_lib.train(exp)
   msg = str(e.value)
   assert "\n" not in msg
+  kept = "the last good checkpoint" if eval_batch == 1 else "no checkpoint was written"
   assert re.match(r"non-finite train/actor_loss, train/critic_loss at actor step 640 \(first at"
                   r" step 336, seeds 0;"
-                  r" .*\); the last good checkpoint", msg)
-  d = tmp_path / _d4pg(tmp_path, N).run.run_name(0)
-  assert str(d / checkpoint.FILE) in msg
+                  rf" .*\); {kept}", msg)
+  d = tmp_path / exp.run.run_name(0)
+  assert str(d / checkpoint.FILE if eval_batch == 1 else d / "checkpoints") in msg
   window = logs.read_json(d / train_lib.DIVERGENCE)  # iterations 21 to 40, 16 steps each
   assert window["actor_steps"] == list(range(336, 641, 16))
   losses = window["metrics"]["critic_loss"]
@@ -485,10 +519,15 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
   assert all(x is not None for x in window["metrics"]["reward_mean"])
   meta = logs.read_json(d / logs.META)
   assert meta["status"] == "failed" and meta["error"] == msg
+  lines = logs.read_metrics(d / logs.METRICS)
+  assert [r["actor_steps"] for r in lines] == [0, 320]
+  assert all("eval_return_mean" in r for r in lines)
+  if eval_batch > 1:
+    assert not (d / checkpoint.FILE).exists()
+    return
   iteration, arrays = _arrays(d)
   assert iteration == 20
   assert all(np.all(np.isfinite(v)) for k, v in arrays.items() if k.startswith(".params"))
-  assert [r["actor_steps"] for r in logs.read_metrics(d / logs.METRICS)] == [0, 320]
 
 
 def test_checkpoint_errors(tmp_path):
