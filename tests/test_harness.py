@@ -440,13 +440,16 @@ def test_batched_evaluations_write_the_same_lines(d4pg_runs, tmp_path):
 # ---------------------------------------------------------------- interruption
 
 
-def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path):
+@pytest.mark.parametrize("eval_batch", [1, 3])
+def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path, eval_batch):
   """SIGTERM after the first metrics line: the run checkpoints, exits non-zero with status
-  'interrupted' and a stderr line naming how to resume; resuming it then finishes."""
+  'interrupted' and a stderr line naming how to resume; resuming it then finishes. With
+  evaluations held three at a time, the interruption writes the held lines first, so the
+  log still ends at the checkpoint."""
   del random_run  # compiles the same programs first (shared cache)
   d = tmp_path / RANDOM_RUN
   proc = cli(*RANDOM_FLAGS, "--env-steps", 10**9, "--log-every", 4096, "--out", tmp_path,
-             "--progress", "plain", popen=True)
+             "--progress", "plain", "--eval-batch", eval_batch, popen=True)
   try:
     deadline = time.monotonic() + 300
     while not ((d / logs.METRICS).is_file() and (d / logs.METRICS).read_text().endswith("\n")):
@@ -464,7 +467,10 @@ def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path):
   assert "interrupted at" in logs.read_json(d / logs.META)["error"]
   iteration, _ = _arrays(d)
   stopped = iteration * 4096
-  assert logs.read_metrics(d / logs.METRICS)[-1]["actor_steps"] == stopped
+  lines = logs.read_metrics(d / logs.METRICS)
+  assert lines[-1]["actor_steps"] == stopped
+  evaluated = [r["actor_steps"] for r in lines if "eval_return_mean" in r]
+  assert evaluated == sorted(set(range(0, stopped + 1, 8192)) | {stopped})
 
   done = cli("train", "--resume", d, "--env-steps", stopped + 8192, "--progress", "none")
   assert done.returncode == 0, done.stderr
