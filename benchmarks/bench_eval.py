@@ -7,8 +7,9 @@ between two or longer (``results/2026-12-24-h200-s51``), so the evaluation grid 
 campaign pays. Each row times one seed's evaluation (``harness.evaluation.evaluate`` of a
 freshly initialised D4PG's deterministic policy, ``--envs`` envs, one episode each) in three
 programs compiled in one process and run alternately: the harness's (``harness.train.
-eval_program``) on one policy, the same on ``--batch`` policies in one call (the harness at
-``eval_batch``), and a vmap of one seed named ``SEED_AXIS`` (as it ran until session 50). All
+eval_program``) on one policy (``per_seed`` in the rows, as in session 50's), the same on
+``--batch`` policies in one call (``batch``: the harness at ``eval_batch``), and a vmap of one
+seed named ``SEED_AXIS`` (``vmap_of_one``: as the harness ran until session 50). All
 must return the same episode returns; the row says whether they did. ``batch_ratio`` is the
 batch's time over ``--batch`` evaluations one at a time: what ``eval_batch`` saves.
 
