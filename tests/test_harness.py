@@ -440,16 +440,13 @@ def test_batched_evaluations_write_the_same_lines(d4pg_runs, tmp_path):
 # ---------------------------------------------------------------- interruption
 
 
-@pytest.mark.parametrize("eval_batch", [1, 3])
-def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path, eval_batch):
+def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path):
   """SIGTERM after the first metrics line: the run checkpoints, exits non-zero with status
-  'interrupted' and a stderr line naming how to resume; resuming it then finishes. With
-  evaluations held three at a time, the interruption writes the held lines first, so the
-  log still ends at the checkpoint."""
+  'interrupted' and a stderr line naming how to resume; resuming it then finishes."""
   del random_run  # compiles the same programs first (shared cache)
   d = tmp_path / RANDOM_RUN
   proc = cli(*RANDOM_FLAGS, "--env-steps", 10**9, "--log-every", 4096, "--out", tmp_path,
-             "--progress", "plain", "--eval-batch", eval_batch, popen=True)
+             "--progress", "plain", popen=True)
   try:
     deadline = time.monotonic() + 300
     while not ((d / logs.METRICS).is_file() and (d / logs.METRICS).read_text().endswith("\n")):
@@ -479,6 +476,33 @@ def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path, eval
   steps = [r["actor_steps"] for r in logs.read_metrics(d / logs.METRICS)]
   assert steps[-1] == stopped + 8192 and steps == sorted(set(steps))
   assert _arrays(d)[0] == iteration + 2
+
+
+def test_interruption_writes_the_held_evaluations_first(compile_cache, tmp_path, monkeypatch):
+  """A stop at iteration 26 (416 steps) with eval_batch = 4: the evaluations of 0 and 320
+  steps still wait, so the stop evaluates them with its own in one call (padded to four),
+  writes the three lines, then the checkpoint of iteration 26, and raises Interrupted."""
+  run_loop = train_lib._Loop.run
+
+  def stopped_run(self, state, iteration, stop):
+    real_step, calls = self.step, [iteration]
+
+    def step(state):
+      calls[0] += 1
+      return real_step(state)
+
+    self.step = step
+    return run_loop(self, state, iteration, lambda: calls[0] >= 26)
+
+  monkeypatch.setattr(train_lib._Loop, "run", stopped_run)
+  exp = _d4pg(tmp_path, N)
+  exp = dataclasses.replace(exp, run=dataclasses.replace(exp.run, eval_batch=4))
+  with pytest.raises(train_lib.Interrupted, match="interrupted at 416 actor steps"):
+    train_lib.train(exp)
+  d = tmp_path / exp.run.run_name(0)
+  assert _status(d) == "interrupted"
+  assert [e[0] for e in _evals(d)] == [0, 320, 416]
+  assert _arrays(d)[0] == 26
 
 
 # ---------------------------------------------------------------- failures
