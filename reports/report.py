@@ -1,15 +1,16 @@
-"""``report RUNS... -o OUT``: tables, figures and a self-contained HTML page from run logs.
+"""``report RUNS... -o OUT``: tables, figures and an HTML page from run logs.
 
 Reads run directories only (never writes into them) and writes into OUT:
-``index.html`` (figures embedded as base64 PNG, no network), ``summary.md``, every figure
+``index.html`` (showing the figures beside it, no network), ``summary.md``, every figure
 as PNG and SVG, and ``evaluations.csv``: every evaluation of every run, one per row, for
-plots and statistics of one's own.
+plots and statistics of one's own. The page links its PNGs rather than embedding them: a
+report is committed with its results, and embedded copies made a third of the tracked tree,
+which travels to the GPU with every call (session 52).
 """
 
 from __future__ import annotations
 
 import argparse
-import base64
 import collections
 import csv
 import html
@@ -362,9 +363,8 @@ def _html_page(sections: list[tuple[str, str]], figs: list[tuple[str, pathlib.Pa
            "<title>d4pg-bench report</title>", f"<style>{_CSS}</style></head><body>",
            "<h1>d4pg-bench report</h1>"]
   for name, png in figs:
-    data = base64.b64encode(png.read_bytes()).decode("ascii")
     n = html.escape(name)
-    parts.append(f'<h2>{n}</h2><img alt="{n}" src="data:image/png;base64,{data}">'
+    parts.append(f'<h2>{n}</h2><img alt="{n}" src="{html.escape(png.name)}">'
                  f'<p class="note">Also as <a href="{html.escape(png.stem)}.svg">SVG</a>.</p>')
   for title, body in sections:
     parts.append(f"<h2>{html.escape(title)}</h2>{body}")

@@ -158,3 +158,27 @@ def test_num_evals_reaches_the_anchor_only_where_set(commands_of):
       [("0", "80"), ("1", "80")]
   default = [c for _, c in commands_of("s36a") if c[2] == "benchmarks.anchor_brax"]
   assert len(default) == 1 and "--num-evals" not in default[0]
+
+
+DEVICE_TRANSFER_MIB = 64
+"""The device's limit on what one call carries: the tracked tree and the carried paths."""
+FIRST_CALL_WHEELS_MIB = 26
+"""What a machine's first call carries besides the tree: ``.device/wheels`` once
+``benchmarks/device_extra.sh`` has moved warp's wheels out, and ``.device/extra`` (25.8 MiB,
+session 52)."""
+
+
+def test_the_tracked_tree_leaves_a_first_call_room_for_its_wheels():
+  """Session 52's first call was refused: 31 MiB of tracked files (reports embedded copies of
+  their PNGs) and 31 MiB of wheels were over the device's 64 MiB. Counted in 4 KiB blocks, as
+  a file system holds them, with 4 MiB to spare: a session's results must not be what stops
+  the next session's GPU calls."""
+  root = CAMPAIGN.parent.parent
+  listed = subprocess.run(["git", "-C", str(root), "ls-files", "-z"], capture_output=True)
+  if listed.returncode:
+    pytest.skip("not a git checkout")
+  paths = [root / p for p in listed.stdout.decode().split("\0") if p]
+  tree_mib = sum(-(-p.stat().st_size // 4096) * 4096 for p in paths if p.is_file()) / 2**20
+  assert tree_mib + FIRST_CALL_WHEELS_MIB <= DEVICE_TRANSFER_MIB - 4, (
+      f"the tracked tree is {tree_mib:.1f} MiB: with the first call's wheels it no longer fits "
+      f"a device call; slim benchmarks/results (the largest: git ls-files | xargs du | sort -n)")

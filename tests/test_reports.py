@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -486,7 +487,10 @@ def test_report_outputs(built):
   text = built.read_text()
   assert "<script>" not in text
   assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
-  assert "data:image/png;base64," in text
+  # Each figure shows from the PNG beside the page, which the report wrote.
+  shown = re.findall(r'<img alt="[^"]*" src="([^"]+)">', text)
+  assert shown and all((out / src).stat().st_size > 1000 for src in shown), shown
+  assert "data:" not in text
   assert "http://" not in text and "https://" not in text
 
 
