@@ -55,7 +55,8 @@ class RunConfig:
   N snapshots should take about the time of one (on a CPU, work-bound, 0.68-1.03x N one at
   a time: benchmarks/results/2026-12-24-cpu-s51/). Every line and its clock are the same,
   its return up to float rounding (the batch is a vmap over the policies; README, "The
-  run-directory format"). Only the lines come later, and a crash loses those that wait."""
+  run-directory format"). Only the lines come later: a crash writes those that wait if
+  the device can still evaluate them, without their checkpoint."""
   log_every: int = 0
   """Actor steps between training-metric lines (0: at each evaluation only)."""
   checkpoint_every: int = 0

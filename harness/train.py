@@ -302,6 +302,14 @@ class _Loop:
           tic = time.perf_counter()
         else:
           progress.update(steps, "")
+    except Exception:
+      # A crash keeps what was measured before it: the held lines, evaluated if the device
+      # still can (their checkpoint is not written: the state may be what failed). The
+      # failures above have flushed already, and one inside _flush has emptied self.held.
+      if self.held:
+        with contextlib.suppress(Exception):
+          self._flush(None, iteration, progress)
+      raise
     finally:
       progress.close()
 

@@ -505,6 +505,36 @@ def test_interruption_writes_the_held_evaluations_first(compile_cache, tmp_path,
   assert _arrays(d)[0] == 26
 
 
+def test_a_crash_writes_the_held_evaluations_without_their_checkpoint(compile_cache, tmp_path,
+                                                                     monkeypatch):
+  """A step that raises at iteration 26 with eval_batch = 4: the evaluations of 0 and 320
+  steps still wait, with the checkpoint of 320. The crash evaluates and writes them, writes
+  no checkpoint (the state may be what failed), and the run is 'failed' with its error."""
+  run_loop = train_lib._Loop.run
+
+  def crashing_run(self, state, iteration, stop):
+    real_step, calls = self.step, [iteration]
+
+    def step(state):
+      calls[0] += 1
+      if calls[0] == 26:
+        raise RuntimeError("the device fell over")
+      return real_step(state)
+
+    self.step = step
+    return run_loop(self, state, iteration, stop)
+
+  monkeypatch.setattr(train_lib._Loop, "run", crashing_run)
+  exp = _d4pg(tmp_path, N)
+  exp = dataclasses.replace(exp, run=dataclasses.replace(exp.run, eval_batch=4))
+  with pytest.raises(RuntimeError, match="the device fell over"):
+    train_lib.train(exp)
+  d = tmp_path / exp.run.run_name(0)
+  assert _status(d) == "failed"
+  assert [e[0] for e in _evals(d)] == [0, 320]
+  assert not (d / checkpoint.FILE).exists()
+
+
 # ---------------------------------------------------------------- failures
 
 
