@@ -35,8 +35,10 @@ if [ -d "$site" ] && compgen -G ".device/extra/*.whl" > /dev/null && ! python3 -
 fi
 # ... and the wheels that only warp and rendering need (device_extra.sh moves them out of the
 # first call, which the tree and the other wheels fill): the call that brings warp's parts.
-if [ -d "$site" ] && [ ! -d "$site/mujoco_warp" ] && compgen -G ".device/wheels-warp/*.whl" > /dev/null; then
-  python3 -m pip install -q --no-index --no-deps --no-compile --target "$site" .device/wheels-warp/*.whl
+if [ -d "$site" ] && [ ! -d "$site/mujoco_warp" ] && compgen -G ".device/wheels-warp/*.whl" >/dev/null
+then
+  python3 -m pip install -q --no-index --no-deps --no-compile --target "$site" \
+    .device/wheels-warp/*.whl
 fi
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.txt" 2>&1
 date -u +%FT%TZ > "$out/date.txt"
