@@ -4,10 +4,10 @@
 # repository root, after ../shared/device/stage.sh, with the project's environment active;
 # the first device call then carries .device/extra, and campaign.sh installs it.
 # It also moves the staged wheels that MJX (impl="jax"), Brax and the harness never import
-# (mujoco_warp, OpenGL, glfw, flask) from .device/wheels into .device/wheels-warp: with the
-# committed results the tracked tree is ~31 MiB (session 52), and the tree with every wheel
-# (~31 MiB more) is over a call's 64 MiB. The call that carries warp's parts carries that
-# folder too, and campaign.sh installs it.
+# (mujoco_warp, OpenGL, glfw, flask) from .device/wheels into .device/wheels-warp: the
+# committed results make the tracked tree ~23 MiB (31 MiB before reports linked their PNGs,
+# session 52), and the tree with every wheel (~31 MiB more) nears a call's 64 MiB. The call
+# that carries warp's parts carries that folder too, and campaign.sh installs it.
 set -euo pipefail
 pkgs=(tyro docstring-parser typeguard typing-extensions)
 pins=()
