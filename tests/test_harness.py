@@ -478,23 +478,31 @@ def test_sigterm_interrupts_then_resume_finishes(cli, random_run, tmp_path):
   assert _arrays(d)[0] == iteration + 2
 
 
-def test_interruption_writes_the_held_evaluations_first(compile_cache, tmp_path, monkeypatch):
-  """A stop at iteration 26 (416 steps) with eval_batch = 4: the evaluations of 0 and 320
-  steps still wait, so the stop evaluates them with its own in one call (padded to four),
-  writes the three lines, then the checkpoint of iteration 26, and raises Interrupted."""
+def _count_steps(monkeypatch, before_step=None, stop_at=None):
+  """Runs each training loop with its steps counted from its start iteration:
+  ``before_step(n, state)`` returns the state that step n trains on (or raises), and
+  ``stop_at`` n stops the loop as a signal would once step n has run."""
   run_loop = train_lib._Loop.run
 
-  def stopped_run(self, state, iteration, stop):
+  def counted_run(self, state, iteration, stop):
     real_step, calls = self.step, [iteration]
 
     def step(state):
       calls[0] += 1
-      return real_step(state)
+      return real_step(state if before_step is None else before_step(calls[0], state))
 
     self.step = step
-    return run_loop(self, state, iteration, lambda: calls[0] >= 26)
+    return run_loop(self, state, iteration,
+                    stop if stop_at is None else (lambda: calls[0] >= stop_at))
 
-  monkeypatch.setattr(train_lib._Loop, "run", stopped_run)
+  monkeypatch.setattr(train_lib._Loop, "run", counted_run)
+
+
+def test_interruption_writes_the_held_evaluations_first(compile_cache, tmp_path, monkeypatch):
+  """A stop at iteration 26 (416 steps) with eval_batch = 4: the evaluations of 0 and 320
+  steps still wait, so the stop evaluates them with its own in one call (padded to four),
+  writes the three lines, then the checkpoint of iteration 26, and raises Interrupted."""
+  _count_steps(monkeypatch, stop_at=26)
   exp = _d4pg(tmp_path, N)
   exp = dataclasses.replace(exp, run=dataclasses.replace(exp.run, eval_batch=4))
   with pytest.raises(train_lib.Interrupted, match="interrupted at 416 actor steps"):
@@ -510,21 +518,12 @@ def test_a_crash_writes_the_held_evaluations_without_their_checkpoint(compile_ca
   """A step that raises at iteration 26 with eval_batch = 4: the evaluations of 0 and 320
   steps still wait, with the checkpoint of 320. The crash evaluates and writes them, writes
   no checkpoint (the state may be what failed), and the run is 'failed' with its error."""
-  run_loop = train_lib._Loop.run
+  def crash(n, state):
+    if n == 26:
+      raise RuntimeError("the device fell over")
+    return state
 
-  def crashing_run(self, state, iteration, stop):
-    real_step, calls = self.step, [iteration]
-
-    def step(state):
-      calls[0] += 1
-      if calls[0] == 26:
-        raise RuntimeError("the device fell over")
-      return real_step(state)
-
-    self.step = step
-    return run_loop(self, state, iteration, stop)
-
-  monkeypatch.setattr(train_lib._Loop, "run", crashing_run)
+  _count_steps(monkeypatch, before_step=crash)
   exp = _d4pg(tmp_path, N)
   exp = dataclasses.replace(exp, run=dataclasses.replace(exp.run, eval_batch=4))
   with pytest.raises(RuntimeError, match="the device fell over"):
@@ -545,21 +544,12 @@ def test_non_finite_stops_and_keeps_last_good_checkpoint(compile_cache, tmp_path
   naming the actor step and the quantity; status 'failed'; the checkpoint before is kept. With
   eval_batch = 3 the evaluations at 0 and 320 steps still wait, and their checkpoint with
   them: the failure writes their lines, and says that no checkpoint was written."""
-  run_loop = train_lib._Loop.run
+  def poison(n, state):
+    if n == 21:  # first iteration after the checkpoint at 320 steps
+      state = state.replace(params=jax.tree.map(lambda x: x * jnp.nan, state.params))
+    return state
 
-  def poisoned_run(self, state, iteration, stop):
-    real_step, calls = self.step, [iteration]
-
-    def step(state):
-      calls[0] += 1
-      if calls[0] == 21:  # first iteration after the checkpoint at 320 steps
-        state = state.replace(params=jax.tree.map(lambda x: x * jnp.nan, state.params))
-      return real_step(state)
-
-    self.step = step
-    return run_loop(self, state, iteration, stop)
-
-  monkeypatch.setattr(train_lib._Loop, "run", poisoned_run)
+  _count_steps(monkeypatch, before_step=poison)
   exp = _d4pg(tmp_path, N)
   exp = dataclasses.replace(exp, run=dataclasses.replace(exp.run, eval_batch=eval_batch))
   with pytest.raises(train_lib.NonFiniteError) as e:
