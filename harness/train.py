@@ -277,11 +277,7 @@ class _Loop:
           self.wall_clock_s += time.perf_counter() - tic
           stacked = _stack_metrics(pending)
           pending = []
-          try:
-            self._check_finite(stacked, state, steps, per_iter)
-          except NonFiniteError:
-            self._flush(None, iteration, progress)  # the held policies were finite
-            raise
+          self._check_finite(stacked, state, steps, per_iter)
           train_metrics = _nanmean(stacked)
           evaluate_now = done or stopping or _crossed(iteration, per_iter, run.eval_every)
           d_iter, d_wall = iteration - last_log[0], self.wall_clock_s - last_log[1]
@@ -303,9 +299,9 @@ class _Loop:
         else:
           progress.update(steps, "")
     except Exception:
-      # A crash keeps what was measured before it: the held lines, evaluated if the device
-      # still can (their checkpoint is not written: the state may be what failed). The
-      # failures above have flushed already, and one inside _flush has emptied self.held.
+      # A failure keeps what was measured before it: the held lines, evaluated if the device
+      # still can (their checkpoint is not written: the state may be what failed, as with
+      # non-finite parameters). A failure inside _flush has emptied self.held.
       if self.held:
         with contextlib.suppress(Exception):
           self._flush(None, iteration, progress)
