@@ -95,8 +95,9 @@ class D4PGConfig:
   actor_preactivation_penalty: float = 0.0
   """lambda of lambda E[u^2] added to the actor's loss, u its tanh head's pre-activations
   (pi = tanh(u)). A saturated actor gets no gradient from the critic (tanh'(u) ~ 0): at Adam
-  1e-3 two cartpole_swingup seeds froze so on a GPU (session 47). The penalty's gradient,
-  2 lambda u, grows where the critic's vanishes and pulls u back. 0: the paper's loss."""
+  1e-3 3 of 27 GPU cartpole_swingup seeds froze so, none of 11 with lambda = 1e-2 (sessions
+  47-53). The penalty's gradient, 2 lambda u, grows where the critic's vanishes and pulls u
+  back. 0: the paper's loss."""
   t_target: int = 100
   """Learner steps between copies of the online networks into the target networks."""
   target_polyak: float = 0.0
