@@ -674,6 +674,20 @@ case $part in
   # Session 52 ran s51c on the last 272 s of its budget, on an H100: seed 2 its minute, seed 3
   # cut by the call ~40 s after its compile. s52a: seed 3 alone, a machine's first compile in it.
   s52a) EVAL_BATCH=5 alone_seeds walker_walk 190 190 3 ;;
+  # s53a: the actor's penalty, 3 seeds per program (sweeps/suite.toml's
+  # d4pg_b4096_lr1e-3_pen1e-2), on the two tasks it has not run: finger_turn_hard, whose seeds
+  # swing between evaluations (late fall 62 per evaluation at 1e6, s43), and acrobot_swingup;
+  # s40a's grid and limits (a machine's first compile in the first).
+  s53a) EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 300 d4pg_b4096_lr1e-3_pen1e-2 \
+          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3_pen1e-2 \
+          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
+  # s53b: Brax PPO's seeds 1 and 2 on cartpole_swingup, beside the penalty's one-seed seed 4 on
+  # the same machine: each one-seed ratio so far set D4PG's seeds against Brax PPO's seed 0.
+  # Not a machine's first call (each limit holds its own compile only).
+  s53b) for seed in 1 2; do SEED=$seed anchor ppo cartpole_swingup 1.0 180; done
+        EVAL_EVERY=500000 EVAL_BATCH=5 SEEDS=1 SEED=4 train d4pg cartpole_swingup 1.0 170 \
+          d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
@@ -694,7 +708,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

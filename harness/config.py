@@ -52,9 +52,9 @@ class RunConfig:
   when its turn comes and its lines are written once that many wait (and at the run's end or
   an interruption; a checkpoint waits with them). On a GPU an evaluation is latency-bound
   (1 000 sequential steps: ~2.7 s on finger_turn_hard, ~6.5 s on walker_walk on an H200), so
-  N snapshots take about the time of one (five on an H100: 1.39 s each on walker_walk, against
-  6.2-6.8 s one at a time on other machines, benchmarks/results/2026-12-24-h100-s52/; on a CPU,
-  work-bound, 0.68-1.03x N one at a time: benchmarks/results/2026-12-24-cpu-s51/). Every line and
+  N snapshots take about the time of one (five on an H100: 0.27x one at a time per evaluation
+  in one process, benchmarks/results/2026-12-24-h100-s53/; on a CPU, work-bound, 0.68-1.03x N
+  one at a time: benchmarks/results/2026-12-24-cpu-s51/). Every line and
   its clock are the same, its return up to float rounding (the batch is a vmap over the policies;
   README, "The run-directory format"). Only the lines come later: a crash writes those that wait if
   the device can still evaluate them, without their checkpoint."""
