@@ -234,14 +234,20 @@ def performance_profile(scores: dict[str, dict[str, np.ndarray]], seed: int = 0)
 LAYOUTS: tuple[Callable[[Sequence[Run]], list], ...] = (control_suite, critic_comparison)
 
 
-def save_figure(fig, out_dir: os.PathLike, name: str) -> tuple[pathlib.Path, pathlib.Path]:
-  """Writes ``name``.png and ``name``.svg into ``out_dir`` and closes the figure."""
+def save_figure(fig, out_dir: os.PathLike, name: str,
+                svg: bool = True) -> tuple[pathlib.Path, pathlib.Path | None]:
+  """Writes ``name``.png, and ``name``.svg if ``svg``, into ``out_dir`` and closes the figure;
+  returns both paths (None for an SVG not written)."""
   out_dir = pathlib.Path(out_dir)
   out_dir.mkdir(parents=True, exist_ok=True)
-  png, svg = out_dir / f"{name}.png", out_dir / f"{name}.svg"
-  # A fixed SVG hash salt and no date metadata keep reruns byte-identical.
+  png = out_dir / f"{name}.png"
   fig.savefig(png, dpi=110, metadata={"Software": None})
-  with matplotlib.rc_context({"svg.hashsalt": "d4pg-bench"}):
-    fig.savefig(svg, metadata={"Date": None})
+  svg_path = out_dir / f"{name}.svg" if svg else None
+  if svg_path:
+    # A fixed hash salt and no date keep reruns byte-identical. Text stays text: a paper's
+    # editor restyles it in the paper's font, and the file is ~20-30 % smaller than with
+    # every glyph drawn as a path (the committed reports fill the device's transfer).
+    with matplotlib.rc_context({"svg.hashsalt": "d4pg-bench", "svg.fonttype": "none"}):
+      fig.savefig(svg_path, metadata={"Date": None})
   plt.close(fig)
-  return png, svg
+  return png, svg_path

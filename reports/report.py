@@ -358,14 +358,16 @@ padding:3px 8px;text-align:left;font-size:0.9em}th{background:#f3f0f8}
 img{max-width:100%;border:1px solid #eee}.note{color:#666;font-size:0.9em}"""
 
 
-def _html_page(sections: list[tuple[str, str]], figs: list[tuple[str, pathlib.Path]]) -> str:
+def _html_page(sections: list[tuple[str, str]],
+               figs: list[tuple[str, pathlib.Path, pathlib.Path | None]]) -> str:
   parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
            "<title>d4pg-bench report</title>", f"<style>{_CSS}</style></head><body>",
            "<h1>d4pg-bench report</h1>"]
-  for name, png in figs:
+  for name, png, svg in figs:
     n = html.escape(name)
-    parts.append(f'<h2>{n}</h2><img alt="{n}" src="{html.escape(png.name)}">'
-                 f'<p class="note">Also as <a href="{html.escape(png.stem)}.svg">SVG</a>.</p>')
+    parts.append(f'<h2>{n}</h2><img alt="{n}" src="{html.escape(png.name)}">')
+    if svg:
+      parts.append(f'<p class="note">Also as <a href="{html.escape(svg.name)}">SVG</a>.</p>')
   for title, body in sections:
     parts.append(f"<h2>{html.escape(title)}</h2>{body}")
   parts.append("</body></html>")
@@ -373,9 +375,10 @@ def _html_page(sections: list[tuple[str, str]], figs: list[tuple[str, pathlib.Pa
 
 
 def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
-                 thresholds: Mapping[str, float] | None = None, seed: int = 0) -> pathlib.Path:
-  """Writes OUT/index.html, OUT/summary.md, the figures and OUT/evaluations.csv; returns the
-  index.html path.
+                 thresholds: Mapping[str, float] | None = None, seed: int = 0,
+                 svg: bool = True) -> pathlib.Path:
+  """Writes OUT/index.html, OUT/summary.md, the figures (PNG, and SVG if ``svg``) and
+  OUT/evaluations.csv; returns the index.html path.
 
   ``thresholds`` (task -> return) are added to, and override, ``DEFAULT_THRESHOLDS``.
   Raises ``LogFormatError`` on empty input, a root with no runs or a malformed metrics line.
@@ -389,7 +392,7 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
   scores, skipped = normalised_scores(runs)
   if scores:
     fig_list.append(("performance_profile", figures.performance_profile(scores, seed=seed)))
-  pngs = [(name, figures.save_figure(fig, out, name)[0]) for name, fig in fig_list]
+  saved = [(name, *figures.save_figure(fig, out, name, svg=svg)) for name, fig in fig_list]
 
   notes = ("Scores are normalised by the task's maximum return (DM Control: 1000). "
            "CIs are 95 % percentile bootstrap intervals, stratified over tasks for aggregates.")
@@ -421,7 +424,8 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
   md = ["# d4pg-bench report", "", notes, ""]
   for title, table in tables:
     md += [f"## {title}", "", table_markdown(table), ""]
-  md += ["## Figures", ""] + [f"- {name}: `{name}.png`, `{name}.svg`" for name, _ in pngs]
+  md += ["## Figures", ""] + [f"- {name}: " + ", ".join(f"`{p.name}`" for p in (png, svg) if p)
+                              for name, png, svg in saved]
   md += ["", "Every evaluation of every run: `evaluations.csv`."]
   (out / "summary.md").write_text("\n".join(md) + "\n")
   write_evaluations(runs, out / "evaluations.csv")
@@ -429,7 +433,7 @@ def build_report(run_roots: Sequence[os.PathLike], out: os.PathLike,
   sections = [("Notes", f'<p class="note">{html.escape(notes)}</p>')]
   sections += [(title, table_html(table)) for title, table in tables]
   index = out / "index.html"
-  index.write_text(_html_page(sections, pngs))
+  index.write_text(_html_page(sections, saved))
   return index
 
 
@@ -448,9 +452,13 @@ def report_main(argv: list[str] | None = None) -> int:
   p.add_argument("--threshold", action="append", type=_parse_threshold, default=[],
                  metavar="TASK=RETURN", help="return to reach (repeatable; adds to defaults)")
   p.add_argument("--seed", type=int, default=0, help="bootstrap RNG seed")
+  p.add_argument("--svg", action=argparse.BooleanOptionalAction, default=True,
+                 help="also write each figure as SVG (--no-svg: PNG only, as the committed "
+                      "results under benchmarks/results/ are)")
   args = p.parse_args(argv)
   try:
-    index = build_report(args.runs, args.out, dict(args.threshold), seed=args.seed)
+    index = build_report(args.runs, args.out, dict(args.threshold), seed=args.seed,
+                         svg=args.svg)
   except LogFormatError as e:
     print(f"report: {e}", file=sys.stderr)
     return 2

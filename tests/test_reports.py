@@ -527,6 +527,26 @@ def test_report_main(runs_root, tmp_path, capsys):
   assert "| walker_walk | d4pg | 500 |" in (tmp_path / "o" / "summary.md").read_text()
 
 
+def test_report_without_svg_writes_and_names_only_the_pngs(runs_root, tmp_path):
+  """``--no-svg`` (the committed results' reports: their SVGs filled the device's transfer)
+  writes each figure as PNG alone, and neither the page nor the summary names an SVG."""
+  out = tmp_path / "o"
+  assert report.report_main([str(runs_root), "-o", str(out), "--no-svg"]) == 0
+  assert not list(out.glob("*.svg")) and len(list(out.glob("*.png"))) >= 3
+  assert ".svg" not in (out / "index.html").read_text()
+  summary = (out / "summary.md").read_text()
+  assert ".svg" not in summary and "- performance_profile: `performance_profile.png`" in summary
+
+
+def test_svg_figures_keep_their_text_as_text(tmp_path):
+  """An SVG's labels are <text>, not glyph paths: a paper restyles them in its own font."""
+  make_run(tmp_path, "a")
+  fig = figures.return_grid(load_runs([tmp_path]), "actor_steps", "t")
+  _, svg = figures.save_figure(fig, tmp_path / "figs", "f")
+  text = svg.read_text()
+  assert ">actor steps</text>" in text
+
+
 def test_figure_marks_unfinished_runs(tmp_path):
   make_run(tmp_path, "a", status="running")
   make_run(tmp_path, "b", seed=1)
