@@ -17,7 +17,8 @@
   direction = "min"          # min: value >= bound; max: value <= bound
 
 A section matches runs by device: ``cpu`` runs whose meta device is "cpu", ``gpu`` the rest,
-since one bound cannot hold on both. Exit status: 1 a bound failed; else 2 a threshold had no
+since one bound cannot hold on both. The runs an entry matches must agree on their
+``algo_config`` (one variant, one config), else the entry has no value. Exit status: 1 a bound failed; else 2 a threshold had no
 value (no run matched it, or none reached its budget) or the input was bad; else 0.
 ``--skip-missing`` leaves out the thresholds that no run matches at all, for a folder that
 holds part of a benchmark (one GPU call's runs, say); it exits 2 if that leaves none.
@@ -109,6 +110,28 @@ def matching_runs(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> l
           and (r.benchmark is None or r.benchmark == entry["benchmark"])]
 
 
+_GRID_KEYS = frozenset({"num_evals"})
+"""Config keys that set only where a run is evaluated: a Brax anchor's seeds may differ there
+(``anchor_brax --num-evals``, s39b's finer grid) and still be one program."""
+
+
+def config_conflict(runs: Sequence[Run]) -> str:
+  """Names the first ``algo_config`` key on which ``runs`` disagree, or "" if they agree.
+
+  A bound keys its runs by variant name, so seeds trained under one name with different
+  settings (a flag given to some seeds only) would pool into one value that no config earned.
+  A key absent from a run is no disagreement: its config predates the key, which then had its
+  default."""
+  for key in sorted({k for r in runs for k in r.config.get("algo_config", {})} - _GRID_KEYS):
+    having = [r for r in runs if key in r.config.get("algo_config", {})]
+    first = having[0].config["algo_config"][key]
+    other = next((r for r in having if r.config["algo_config"][key] != first), None)
+    if other is not None:
+      return (f"runs of one variant disagree on {key}: {first!r} in {having[0].path.name}, "
+              f"{other.config['algo_config'][key]!r} in {other.path.name} (name them apart)")
+  return ""
+
+
 def metric_value(runs: Sequence[Run], entry: dict[str, Any]) -> tuple[float, str]:
   """(value, "k/n seeds") of the entry's metric over ``runs``.
 
@@ -135,6 +158,9 @@ def evaluate(runs: Sequence[Run], section: str, entry: dict[str, Any]) -> Outcom
     return Outcome(section, entry, None, "0/0", False,
                    f"no matching runs ({section} device, benchmark {entry['benchmark']}, "
                    f"task {entry['task']}, variant {entry['variant']})")
+  conflict = config_conflict(matched)
+  if conflict:
+    return Outcome(section, entry, None, f"0/{len(matched)}", False, conflict, runs=len(matched))
   value, seeds = metric_value(matched, entry)
   if math.isnan(value):
     why = ("no matching run logged a rate" if entry["metric"] == "env_steps_per_s" else

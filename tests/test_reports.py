@@ -797,6 +797,25 @@ direction = "min"
   assert check.check_main([str(root), "--thresholds", slow]) == 1
 
 
+def test_check_refuses_a_variant_whose_seeds_ran_different_configs(tmp_path, capsys):
+  """Seeds under one variant name but trained with a flag the others lacked give no value, and
+  the message names the key and both runs; a key that only newer configs carry, and Brax's
+  evaluation grid, are no disagreement."""
+  root = tmp_path / "runs"
+  base = {"n_step": 5, "num_evals": 20}
+  make_run(root, "a", seed=0, algo_config=base)
+  make_run(root, "b", seed=1, algo_config={**base, "actor_preactivation_penalty": 0.0,
+                                           "num_evals": 80})
+  ok = write_thresholds(tmp_path / "ok.toml", _ENTRY.format(bound=350))  # 400 at 100 k
+  assert check.check_main([str(root), "--thresholds", ok]) == 0
+  make_run(root, "c", seed=2, algo_config={**base, "actor_preactivation_penalty": 0.01})
+  assert check.check_main([str(root), "--thresholds", ok]) == 2
+  captured = capsys.readouterr()
+  assert "MISSING" in captured.out
+  assert ("runs of one variant disagree on actor_preactivation_penalty: 0.0 in b, 0.01 in c"
+          in captured.err)
+
+
 def test_check_rejects_bad_entries(runs_root, tmp_path, capsys):
   path = write_thresholds(tmp_path / "x.toml", _ENTRY.format(bound=1).replace("min", "up"))
   assert check.check_main([str(runs_root), "--thresholds", path]) == 2
