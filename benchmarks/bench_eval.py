@@ -37,9 +37,13 @@ from tasks.registry import check_backend, get_task
 from tasks.env import SEED_AXIS, make_env
 
 
-def programs(task: str, backend: str, envs: int, batch: int):
+def _quiet(_: str) -> None:
+  """The default ``log``: says nothing."""
+
+
+def programs(task: str, backend: str, envs: int, batch: int, log=_quiet):
   """({name: arguments}, {name: (compiled program, compile seconds)}) of one seed's
-  evaluation of ``task``."""
+  evaluation of ``task``; ``log`` hears of each compile as it ends."""
   spec = get_task(task)
   env = make_env(spec, backend)
   entry = get_algorithm("d4pg")
@@ -59,6 +63,7 @@ def programs(task: str, backend: str, envs: int, batch: int):
   for name, fn in (("per_seed", harness), ("batch", harness), ("vmap_of_one", one)):
     t = time.perf_counter()
     compiled[name] = (fn.lower(*args[name]).compile(), time.perf_counter() - t)
+    log(f"{task}: {name} compiled in {compiled[name][1]:.1f} s")
   return args, compiled
 
 
@@ -68,18 +73,23 @@ def _returns(name: str, result) -> np.ndarray:
   return r if name == "vmap_of_one" else r[0]
 
 
-def measure(task: str, backend: str, envs: int, repeats: int, batch: int) -> dict:
-  args, compiled = programs(task, backend, envs, batch)
+def measure(task: str, backend: str, envs: int, repeats: int, batch: int, log=_quiet) -> dict:
+  """One row: the three programs' median times over ``repeats`` alternating calls. ``log``
+  hears of each compile and each round of calls as it ends, so that a run cut short (a GPU
+  call's limit) still leaves its times in the log."""
+  args, compiled = programs(task, backend, envs, batch, log)
   results = {name: jax.block_until_ready(c(*args[name]))  # first call apart
              for name, (c, _) in compiled.items()}
   returns = {name: _returns(name, r) for name, r in results.items()}
   batch_alike = np.asarray(results["batch"].returns)
   times = {name: [] for name in compiled}
-  for _ in range(repeats):
+  for i in range(repeats):
     for name, (c, _) in compiled.items():
       t = time.perf_counter()
       jax.block_until_ready(c(*args[name]))
       times[name].append(time.perf_counter() - t)
+    log(f"{task}: round {i + 1}/{repeats}: "
+        + ", ".join(f"{name} {t[-1] * 1e3:.1f} ms" for name, t in times.items()))
   med = {name: statistics.median(t) for name, t in times.items()}
   # Float rounding, which differs between the programs, grows over 1 000 steps of physics: on
   # a CPU walker_walk's episodes of 10-23 came out up to 0.016 apart (session 51).
@@ -117,7 +127,8 @@ def main(argv=None) -> int:
   rows = []
   command = "python -m benchmarks.bench_eval " + " ".join(argv or sys.argv[1:])
   for task in a.tasks:
-    rows.append(measure(task, a.backend, a.envs, a.repeats, a.batch))
+    rows.append(measure(task, a.backend, a.envs, a.repeats, a.batch,
+                        log=lambda m: print(m, file=sys.stderr, flush=True)))
     write(a.out, "bench-eval", rows, command, echo=False)
     r = rows[-1]
     print(f"{task}: per_seed {r['per_seed_s'] * 1e3:.1f} ms, {a.batch} in one call "

@@ -323,10 +323,16 @@ def test_bench_ppo_step_writes_both_sides(tmp_path):
                                                   rel=1e-2)
 
 
-def test_bench_eval_times_the_three_programs_on_the_same_returns(tmp_path):
+def test_bench_eval_times_the_three_programs_on_the_same_returns(tmp_path, capsys):
   out = tmp_path / "eval.json"
   assert bench_eval.main(["--tasks", "cartpole_swingup", "--envs", "2", "--repeats", "1",
                           "--batch", "3", "--out", str(out)]) == 0
+  # Each compile and round is told as it ends (session 53's GPU call was cut mid-row and
+  # left nothing): a cut run keeps its times in the log.
+  err = capsys.readouterr().err.splitlines()
+  assert [line.split(" compiled")[0] for line in err if " compiled in " in line] == [
+      f"cartpole_swingup: {name}" for name in ("per_seed", "batch", "vmap_of_one")]
+  assert any(line.startswith("cartpole_swingup: round 1/1: per_seed ") for line in err)
   (row,) = json.loads(out.read_text())["rows"]
   assert row["returns_equal"] and row["steps"] == 1000 and row["batch"] == 3
   assert row["per_seed_s"] > 0 and row["vmap_of_one_s"] > 0 and row["batch_s"] > 0
