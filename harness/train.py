@@ -207,7 +207,6 @@ def _fan_out(*fns: ProgressFn | None) -> ProgressFn | None:
 class _Held:
   """A log point whose lines wait for their evaluation (``RunConfig.eval_batch``)."""
   iteration: int
-  steps: int
   learner_steps: np.ndarray
   """[seeds] at the log point."""
   wall_clock_s: float
@@ -217,6 +216,7 @@ class _Held:
   """The policy to evaluate, copied on the device (the next iteration donates the state);
   None for a line without evaluation (and on processes other than 0)."""
   evaluated: bool = False
+  """Whether the line has an evaluation, on every process (``snapshot`` is process 0's)."""
 
 
 @dataclasses.dataclass
@@ -335,9 +335,9 @@ class _Loop:
     if evaluate and self.main:
       snapshot = jax.tree.map(jnp.copy, self.layout.local(
           jax.vmap(self.algo.policy_params)(state)))
-    self.held.append(_Held(iteration, iteration * self.algo.steps_per_iteration,
-                           np.asarray(jax.device_get(state.learner_steps)), self.wall_clock_s,
-                           train_metrics, rates, snapshot, evaluated=evaluate))
+    self.held.append(_Held(iteration, np.asarray(jax.device_get(state.learner_steps)),
+                           self.wall_clock_s, train_metrics, rates, snapshot,
+                           evaluated=evaluate))
 
   def _batch_full(self) -> bool:
     """Whether the held lines are written now: ``eval_batch`` evaluations wait, or none does
@@ -357,7 +357,7 @@ class _Loop:
       self.eval_s += share if result is not None else 0.0
       lines = self._write_lines(h, result)
       if lines and h.rates:
-        progress.update(h.steps, _info(lines, h.rates), line=True)
+        progress.update(lines[0]["actor_steps"], _info(lines, h.rates), line=True)
     if state is not None and self.checkpoint_due:
       self._checkpoint(state, iteration)
       self.checkpoint_due = False
@@ -379,7 +379,8 @@ class _Loop:
       return []
     lines = []
     for i, d in enumerate(self.dirs):
-      line = {"actor_steps": held.steps, "learner_steps": int(held.learner_steps[i]),
+      line = {"actor_steps": held.iteration * self.algo.steps_per_iteration,
+              "learner_steps": int(held.learner_steps[i]),
               "wall_clock_s": held.wall_clock_s, "compile_s": self.compile_s,
               "compile_step_s": self.compile_step_s,
               "eval_s": self.eval_s,
