@@ -18,8 +18,9 @@
 
 A section matches runs by device: ``cpu`` runs whose meta device is "cpu", ``gpu`` the rest,
 since one bound cannot hold on both. The runs an entry matches must agree on their
-``algo_config`` (one variant, one config), else the entry has no value. Exit status: 1 a bound failed; else 2 a threshold had no
-value (no run matched it, or none reached its budget) or the input was bad; else 0.
+``algo_config`` (one variant, one config), else the entry has no value. Exit status: 1 a bound
+failed; else 2 a threshold had no value (no run matched it, none reached its budget, or they
+disagreed) or the input was bad; else 0.
 ``--skip-missing`` leaves out the thresholds that no run matches at all, for a folder that
 holds part of a benchmark (one GPU call's runs, say); it exits 2 if that leaves none.
 """

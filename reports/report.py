@@ -453,8 +453,8 @@ def report_main(argv: list[str] | None = None) -> int:
                  metavar="TASK=RETURN", help="return to reach (repeatable; adds to defaults)")
   p.add_argument("--seed", type=int, default=0, help="bootstrap RNG seed")
   p.add_argument("--svg", action=argparse.BooleanOptionalAction, default=True,
-                 help="also write each figure as SVG (--no-svg: PNG only, as the committed "
-                      "results under benchmarks/results/ are)")
+                 help="also write each figure as SVG (--no-svg: PNG only, for the reports "
+                      "committed under benchmarks/results/)")
   args = p.parse_args(argv)
   try:
     index = build_report(args.runs, args.out, dict(args.threshold), seed=args.seed,
