@@ -677,11 +677,12 @@ case $part in
   # s53a: the actor's penalty, 3 seeds per program (sweeps/suite.toml's
   # d4pg_b4096_lr1e-3_pen1e-2), on the two tasks it has not run: finger_turn_hard, whose seeds
   # swing between evaluations (late fall 62 per evaluation at 1e6, s43), and acrobot_swingup;
-  # s40a's grid and limits (a machine's first compile in the first).
-  s53a) EVAL_EVERY=300000 train d4pg finger_turn_hard 1.0 300 d4pg_b4096_lr1e-3_pen1e-2 \
-          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
-        EVAL_EVERY=300000 train d4pg acrobot_swingup 1.0 260 d4pg_b4096_lr1e-3_pen1e-2 \
-          "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
+  # s40a's grid and limits (a machine's first compile in the first), five evaluations per call
+  # as the suite now runs them.
+  s53a) EVAL_EVERY=300000 EVAL_BATCH=5 train d4pg finger_turn_hard 1.0 300 \
+          d4pg_b4096_lr1e-3_pen1e-2 "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2
+        EVAL_EVERY=300000 EVAL_BATCH=5 train d4pg acrobot_swingup 1.0 260 \
+          d4pg_b4096_lr1e-3_pen1e-2 "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
   # s53b: Brax PPO's seeds 1 and 2 on cartpole_swingup, beside the penalty's one-seed seed 4 on
   # the same machine: each one-seed ratio so far set D4PG's seeds against Brax PPO's seed 0.
   # Not a machine's first call (each limit holds its own compile only).
