@@ -437,6 +437,20 @@ def test_batched_evaluations_write_the_same_lines(d4pg_runs, tmp_path):
   assert eval_s == sorted(eval_s) and eval_s[0] > 0
 
 
+def test_ppo_batched_evaluations_write_the_same_lines(tmp_path):
+  """The suite evaluates five policies per call for every algorithm: PPO's lines at
+  eval_batch = 3 (a batch of three, then one padded) are those of one at a time."""
+  flags = ["train", "--algo", "ppo", "--task", TASK, "--backend", BACKEND, "--num-envs", "8",
+           "--unroll-length", "4", "--batch-size", "4", "--num-minibatches", "2",
+           "--num-updates-per-batch", "1", "--env-steps", "384", "--eval-every", "128",
+           "--eval-envs", "2", "--progress", "none"]
+  for batch in ("1", "3"):
+    assert cli.main([*flags, "--eval-batch", batch, "--out", str(tmp_path / batch)]) == 0
+  one, three = (_evals(next((tmp_path / b).iterdir())) for b in ("1", "3"))
+  assert [e[0] for e in three] == [0, 128, 256, 384]
+  np.testing.assert_allclose(three, one, rtol=0, atol=1e-4)
+
+
 # ---------------------------------------------------------------- interruption
 
 
