@@ -12,8 +12,8 @@ the card), ``[sweep.run]`` (any other ``RunConfig`` field), ``[sweep.config]`` (
 fields shared by every variant) and one ``[[variant]]`` per column (name, algo, env_steps,
 its own ``[variant.config]``, which wins over ``[sweep.config]``, and its own
 ``[variant.run]``, which wins over ``[sweep.run]``: ``vmap_seeds = false`` runs each of its
-seeds alone on the card, as the Brax anchors do); each algorithm field not set there is the
-task's default.
+seeds alone on the card, as the Brax anchors do; ``base = "NAME"``: start from an earlier
+variant, ``resolve_bases``); each algorithm field not set there is the task's default.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from harness.config import RunConfig, lists_to_tuples
 _SWEEP_KEYS = {"name", "out", "tasks", "backends", "task_backends", "seeds", "env_steps",
                "eval_every", "run", "config"}
 _REQUIRED_SWEEP_KEYS = ("name", "tasks", "backends")
-_VARIANT_KEYS = {"name", "algo", "config", "run", "env_steps"}
+_VARIANT_KEYS = {"name", "base", "algo", "config", "run", "env_steps"}
 _GRID_FIELDS = {"algo", "task", "backend", "seeds", "out", "name", "benchmark", "env_steps",
                 "eval_every"}
 """RunConfig fields the grid sets; ``[sweep.run]`` and ``[variant.run]`` may set any other."""
@@ -126,6 +126,7 @@ def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> lis
   variants = spec.get("variant", [])
   if not isinstance(variants, list) or not variants:
     raise SpecError(f"{source}: needs at least one [[variant]]")
+  variants = resolve_bases(source, variants)
   _check_task_backends(source, sweep)
   out = out or _default_out(sweep)
 
@@ -138,6 +139,36 @@ def build_grid(spec: dict[str, Any], source: str, out: str | None = None) -> lis
     seen.add(exp.run.run_name(exp.run.seed))
     cells.append(Cell(index=i, total=len(combos), exp=exp))
   return cells
+
+
+def _variant_name(variant: dict) -> str:
+  return variant.get("name") or variant.get("algo", "?")
+
+
+def resolve_bases(source: str, variants: list) -> list[dict]:
+  """The variants with each ``base = "NAME"`` replaced by what it names: an earlier variant's
+  algo, budget, ``config`` and ``run``, under the variant's own keys (its tables merged key
+  by key, its own winning).
+
+  Example: ``base = "d4pg_b4096_lr1e-3"`` with ``config = {actor_preactivation_penalty =
+  1e-2}`` is that variant with the penalty, and its three other config keys said once.
+  """
+  resolved: dict[str, dict] = {}
+  out = []
+  for variant in variants:
+    if isinstance(variant, dict) and "base" in variant:
+      base = variant["base"]
+      if base not in resolved:
+        raise SpecError(f"{_where(source, variant)}: base '{base}' must name an earlier "
+                        f"variant (earlier: {', '.join(resolved) or 'none'})")
+      parent, own = resolved[base], {k: v for k, v in variant.items() if k != "base"}
+      variant = {**parent, **own, **{k: {**parent.get(k, {}), **own[k]}
+                                     for k in ("config", "run")
+                                     if k in own and isinstance(own[k], dict)}}
+    if isinstance(variant, dict):
+      resolved[_variant_name(variant)] = variant
+    out.append(variant)
+  return out
 
 
 def _default_out(sweep: dict) -> str:
@@ -184,8 +215,8 @@ def variant_experiment(ref: str, task: str | None = None, backend: str | None = 
     source, name = ref, ""
   spec = load_spec(pathlib.Path(source))
   build_grid(spec, source)  # for its checks: the variant must also run in its sweep
-  sweep, variants = spec["sweep"], spec["variant"]
-  names = [v.get("name") or v["algo"] for v in variants]
+  sweep, variants = spec["sweep"], resolve_bases(source, spec["variant"])
+  names = [_variant_name(v) for v in variants]
   if not name:
     if len(names) > 1:
       raise SpecError(f"{source} has {len(names)} variants; name one as {source}:NAME "

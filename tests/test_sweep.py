@@ -239,6 +239,46 @@ def test_sweep_config_is_shared_and_the_variant_wins(tmp_path):
   assert (configs["b"].batch_size, configs["b"].n_step, configs["b"].critic) == (64, 1, "scalar")
 
 
+def test_a_variant_starts_from_its_base(tmp_path):
+  """``base`` takes an earlier variant's algo, config and run, under the variant's own keys:
+  "c" is "b" (D3PG, n_step 1, alone on the card) at batch 32; "d" keeps "c"'s run and adds
+  to it."""
+  from harness.sweep import build_grid, load_spec
+  spec = tmp_path / "spec.toml"
+  spec.write_text(_SHARED_SPEC.format(extra="""run = { vmap_seeds = false }
+
+[[variant]]
+name = "c"
+base = "b"
+config = { batch_size = 32 }
+
+[[variant]]
+name = "d"
+base = "c"
+run = { eval_envs = 3 }
+"""))
+  cells = {c.exp.run.variant: c.exp for c in build_grid(load_spec(spec), "s")}
+  c, d = cells["c"], cells["d"]
+  assert (c.run.algo, c.algo_config.n_step, c.algo_config.batch_size) == ("d3pg", 1, 32)
+  assert c.algo_config == d.algo_config and (c.run.vmap_seeds, d.run.vmap_seeds) == (False, False)
+  assert (cells["b"].algo_config.batch_size, d.run.eval_envs) == (64, 3)
+  assert parse_train(["--variant", f"{spec}:d"]) == d
+
+
+@pytest.mark.parametrize("extra, needle", [
+    ('[[variant]]\nname = "c"\nbase = "z"', "[[variant]] 'c': base 'z' must name an earlier "
+                                           "variant (earlier: a, b)"),
+    ('[[variant]]\nname = "c"\nbase = "c"', "base 'c' must name an earlier variant"),
+])
+def test_a_base_that_is_not_an_earlier_variant_is_one_line_exit_2(tmp_path, capsys, extra,
+                                                                    needle):
+  spec = tmp_path / "spec.toml"
+  spec.write_text(_SHARED_SPEC.format(extra=extra))
+  assert main(["sweep", str(spec), "--dry-run"]) == 2
+  err = capsys.readouterr().err.strip()
+  assert len(err.splitlines()) == 1 and needle in err
+
+
 def test_sweep_config_key_a_variant_lacks_is_one_line_exit_2(tmp_path, capsys):
   spec = tmp_path / "spec.toml"
   spec.write_text(_SHARED_SPEC.format(extra='[[variant]]\nname = "p"\nalgo = "ppo"'))
