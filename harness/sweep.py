@@ -158,6 +158,8 @@ def resolve_bases(source: str, variants: list) -> list[dict]:
   for variant in variants:
     if isinstance(variant, dict) and "base" in variant:
       base = variant["base"]
+      if "name" not in variant:  # else it would take its base's, and run under it
+        raise SpecError(f"{source}: a [[variant]] with base '{base}' needs its own name")
       if base not in resolved:
         raise SpecError(f"{_where(source, variant)}: base '{base}' must name an earlier "
                         f"variant (earlier: {', '.join(resolved) or 'none'})")

@@ -269,6 +269,7 @@ run = { eval_envs = 3 }
     ('[[variant]]\nname = "c"\nbase = "z"', "[[variant]] 'c': base 'z' must name an earlier "
                                            "variant (earlier: a, b)"),
     ('[[variant]]\nname = "c"\nbase = "c"', "base 'c' must name an earlier variant"),
+    ('[[variant]]\nbase = "a"', "a [[variant]] with base 'a' needs its own name"),
 ])
 def test_a_base_that_is_not_an_earlier_variant_is_one_line_exit_2(tmp_path, capsys, extra,
                                                                     needle):
