@@ -446,9 +446,12 @@ def test_ppo_batched_evaluations_write_the_same_lines(tmp_path):
            "--eval-envs", "2", "--progress", "none"]
   for batch in ("1", "3"):
     assert cli.main([*flags, "--eval-batch", batch, "--out", str(tmp_path / batch)]) == 0
-  one, three = (_evals(next((tmp_path / b).iterdir())) for b in ("1", "3"))
-  assert [e[0] for e in three] == [0, 128, 256, 384]
-  np.testing.assert_allclose(three, one, rtol=0, atol=1e-4)
+  one, three = (np.array(_evals(next((tmp_path / b).iterdir()))) for b in ("1", "3"))
+  assert three[:, 0].tolist() == [0, 128, 256, 384]
+  np.testing.assert_array_equal(three[:, :2], one[:, :2])  # actor and learner steps
+  # Returns up to the float rounding that a vmap over the policies brings and 1 000 steps of
+  # physics grow: on the CI machine 126.6405 against 126.6375 (session 53), as bench_eval's.
+  np.testing.assert_allclose(three[:, 2:], one[:, 2:], rtol=1e-3, atol=0.05)
 
 
 # ---------------------------------------------------------------- interruption
