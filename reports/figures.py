@@ -245,7 +245,7 @@ def save_figure(fig, out_dir: os.PathLike, name: str,
   svg_path = out_dir / f"{name}.svg" if svg else None
   if svg_path:
     # A fixed hash salt and no date keep reruns byte-identical. Text stays text: a paper's
-    # editor restyles it in the paper's font, and the file is ~20-30 % smaller than with
+    # editor restyles it in the paper's font, and the file is 17-29 % smaller than with
     # every glyph drawn as a path (the committed reports fill the device's transfer).
     with matplotlib.rc_context({"svg.hashsalt": "d4pg-bench", "svg.fonttype": "none"}):
       fig.savefig(svg_path, metadata={"Date": None})
