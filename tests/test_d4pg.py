@@ -11,6 +11,7 @@ import pytest
 
 from algorithms.d4pg import replay as replay_lib
 from algorithms.d4pg.config import D4PGConfig
+from algorithms.d4pg.learner import preactivation_penalty
 from algorithms.d4pg.variants import build, defaults
 from tasks.env import MAX_OBS
 from tasks.registry import get_task
@@ -41,6 +42,7 @@ from tasks.registry import get_task
     (dict(importance_exponent=1.5, importance_anneal_steps=100),
      "importance_exponent (1.5) must be <= 1 when importance_anneal_steps > 0"),
     (dict(actor_preactivation_penalty=-1.0), "actor_preactivation_penalty must be >= 0, got -1.0"),
+    (dict(actor_preactivation_margin=-0.5), "actor_preactivation_margin must be >= 0, got -0.5"),
     (dict(compute_dtype="float16"),
      "compute_dtype must be one of float32, bfloat16, got 'float16'"),
 ])
@@ -270,6 +272,32 @@ def test_the_preactivation_penalty_pulls_a_saturated_actor_back():
   grad = jax.jit(jax.grad(lambda p: penalised._loss(p, stuck.target, batch, weights,
                                                     _keys(1)[0])[0]))(stuck.params)
   np.testing.assert_allclose(grad.actor["params"]["Dense_0"]["bias"], [0.16], rtol=0.03)
+
+
+def test_the_preactivation_penalty_by_hand_and_at_margin_zero():
+  """Beyond the margin m the penalty is quadratic in |u| - m, inside it nothing; at m = 0 it is
+  E[u^2] and its gradient 2 u / n, to the bit (runs without a margin are unchanged)."""
+  u = jnp.array([[0.5, -4.0], [3.0, 2.0]])
+  # m = 2: (0 + 2^2 + 1^2 + 0) / 4; d/du = 2 (|u| - m) sign(u) / 4 beyond m, 0 inside.
+  assert float(preactivation_penalty(u, 2.0)) == 1.25
+  np.testing.assert_array_equal(jax.grad(preactivation_penalty)(u, 2.0), [[0.0, -1.0], [0.5, 0.0]])
+  u = jax.random.normal(_keys(0)[0], (64, 3)) * 4.0
+  assert preactivation_penalty(u) == jnp.mean(jnp.square(u))
+  np.testing.assert_array_equal(jax.grad(preactivation_penalty)(u),
+                                jax.grad(lambda x: jnp.mean(jnp.square(x)))(u))
+
+
+def test_the_penalty_with_a_margin_pulls_a_saturated_actor_back_less():
+  """At u ~ 8 and m = 3 the head's bias gets 2 lambda (u - m) ~ 10 lambda: 0.10 at lambda =
+  0.01 (0.16 at m = 0, the test above), within the 4 % that |W h| <~ 0.2 adds to u - m."""
+  env, algo, init, _ = _agent("d4pg")
+  stuck = _saturated(jax.tree.map(lambda x: x[0], init(_keys(0))), env.spec.action_size)
+  batch, weights = _random_batch(env), jnp.ones(64)
+  penalised = build(env, dataclasses.replace(algo.config, actor_preactivation_penalty=0.01,
+                                             actor_preactivation_margin=3.0), "d4pg")
+  grad = jax.jit(jax.grad(lambda p: penalised._loss(p, stuck.target, batch, weights,
+                                                    _keys(1)[0])[0]))(stuck.params)
+  np.testing.assert_allclose(grad.actor["params"]["Dense_0"]["bias"], [0.10], rtol=0.05)
 
 
 def test_a_bfloat16_update_keeps_float32_state_and_tracks_float32():

@@ -98,6 +98,12 @@ class D4PGConfig:
   1e-3 3 of 27 GPU cartpole_swingup seeds froze so, none of 11 with lambda = 1e-2 (sessions
   47-53). The penalty's gradient, 2 lambda u, grows where the critic's vanishes and pulls u
   back. 0: the paper's loss."""
+  actor_preactivation_margin: float = 0.0
+  """m in lambda E[max(|u| - m, 0)^2]: pre-activations within +-m cost nothing, so the actor
+  may sit near its bounds (|pi| up to tanh(m): 0.995 at m = 3, where tanh' is still 1 % of its
+  value at 0) but not run past them. At m = 0 (the default) the penalty is lambda E[u^2]. Ours:
+  on acrobot_swingup, whose learning seeds act at |a| > 0.99 in half their action components,
+  m = 0 held that fraction at 0.05-0.07 and took 1.8x the time to 150 (one H100, session 54)."""
   t_target: int = 100
   """Learner steps between copies of the online networks into the target networks."""
   target_polyak: float = 0.0
@@ -162,6 +168,8 @@ class D4PGConfig:
            f"max_grad_norm must be > 0 or None, got {self.max_grad_norm}")
     _check(self.actor_preactivation_penalty >= 0, "actor_preactivation_penalty must be >= 0, "
            f"got {self.actor_preactivation_penalty}")
+    _check(self.actor_preactivation_margin >= 0, "actor_preactivation_margin must be >= 0, "
+           f"got {self.actor_preactivation_margin}")
     _check(self.t_target >= 1 and self.t_actors >= 1, "t_target and t_actors must be >= 1")
     _check(0.0 <= self.target_polyak <= 1.0, "target_polyak must be in [0, 1]")
     _check(self.compute_dtype in COMPUTE_DTYPES, f"compute_dtype must be one of "

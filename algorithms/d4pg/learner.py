@@ -68,6 +68,19 @@ def saturation(a_pi: jax.Array) -> jax.Array:
   return jnp.mean(jnp.abs(a_pi) > SATURATED)
 
 
+def preactivation_penalty(u: jax.Array, margin: float = 0.0) -> jax.Array:
+  """E[max(|u| - margin, 0)^2] over a tanh actor's pre-activations u (pi = tanh(u)).
+
+  Not in the paper: it keeps u where tanh'(u) still passes the critic's gradient on
+  (``saturation``). At margin 0 it is E[u^2] to the bit (|u| |u| = u u in floating point),
+  and its gradient 2 u / n.
+
+  >>> float(preactivation_penalty(jnp.array([[0.5, -4.0], [3.0, 2.0]]), margin=2.0))
+  1.25
+  """
+  return jnp.mean(jnp.square(jax.nn.relu(jnp.abs(u) - margin)))
+
+
 @flax.struct.dataclass
 class D4PGState:
   params: Params
@@ -320,7 +333,8 @@ class D4PG(sharding.Sharded):
     critic_loss = jnp.mean(weights * loss)  # Algorithm 1, l. 7-9: importance-weighted.
     actor_loss = -jnp.mean(self.head.mean(out.pi))  # l. 10: through the critic's mean.
     if self.config.actor_preactivation_penalty > 0:  # not in the paper (config)
-      actor_loss += self.config.actor_preactivation_penalty * jnp.mean(jnp.square(out.u_pi))
+      actor_loss += self.config.actor_preactivation_penalty * preactivation_penalty(
+          out.u_pi, self.config.actor_preactivation_margin)
     return critic_loss + actor_loss, (critic_loss, actor_loss, priority,
                                       saturation(jnp.tanh(out.u_pi)))
 
