@@ -63,6 +63,7 @@ B4096=(--batch-size 4096 --actor-lr 3e-4 --critic-lr 3e-4)
 # ... and its sibling d4pg_b4096_lr1e-3 (session 38), and that at batch 8 192 (s41a).
 B4096_LR1E3=(--batch-size 4096 --actor-lr 1e-3 --critic-lr 1e-3)
 B8192_LR1E3=(--batch-size 8192 --actor-lr 1e-3 --critic-lr 1e-3)
+PEN_M3=(--actor-preactivation-penalty 1e-2 --actor-preactivation-margin 3)
 # Seeds of d4pg_b4096_lr1e-3 one per program (sweeps/suite.toml's d4pg_b4096_lr1e-3_1seed),
 # one minute each, every 300 k steps. The first seed's limit holds a machine's first compile
 # (105 s on finger_turn_hard, 132 s on cheetah_run, s49-s50), the others' their own; each
@@ -689,6 +690,15 @@ case $part in
   s53b) for seed in 1 2; do SEED=$seed anchor ppo cartpole_swingup 1.0 180; done
         EVAL_EVERY=500000 EVAL_BATCH=5 SEEDS=1 SEED=4 train d4pg cartpole_swingup 1.0 170 \
           d4pg_b4096_lr1e-3_pen1e-2_1seed "${B4096_LR1E3[@]}" --actor-preactivation-penalty 1e-2 ;;
+  # s54a: the penalty with a margin (lambda E[max(|u| - 3, 0)^2]: free within tanh(3) = 0.995
+  # of the bounds), 3 seeds per program, on acrobot_swingup, where the plain penalty held the
+  # actor off the bounds that its seeds act at and took 1.8x the time to 150 (s54, one H100),
+  # and on cartpole_swingup, whose frozen seeds it is for (s47b's grid; s53: 0 of 6 froze
+  # with the plain penalty). A machine's first call: acrobot_swingup's limit is s40a's.
+  s54a) EVAL_EVERY=300000 EVAL_BATCH=5 train d4pg acrobot_swingup 1.0 260 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
+        EVAL_EVERY=250000 EVAL_BATCH=5 train d4pg cartpole_swingup 1.0 230 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
@@ -709,7 +719,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
