@@ -276,7 +276,8 @@ def test_the_preactivation_penalty_pulls_a_saturated_actor_back():
 
 def test_the_preactivation_penalty_by_hand_and_at_margin_zero():
   """Beyond the margin m the penalty is quadratic in |u| - m, inside it nothing; at m = 0 it is
-  E[u^2] and its gradient 2 u / n, to the bit (runs without a margin are unchanged)."""
+  E[u^2] and its gradient 2 u / n, to the bit (runs without a margin are unchanged: the whole
+  learner, `benchmarks/results/2026-12-25-cpu-s54/learner_unchanged.py`)."""
   u = jnp.array([[0.5, -4.0], [3.0, 2.0]])
   # m = 2: (0 + 2^2 + 1^2 + 0) / 4; d/du = 2 (|u| - m) sign(u) / 4 beyond m, 0 inside.
   assert float(preactivation_penalty(u, 2.0)) == 1.25

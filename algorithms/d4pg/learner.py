@@ -72,12 +72,15 @@ def preactivation_penalty(u: jax.Array, margin: float = 0.0) -> jax.Array:
   """E[max(|u| - margin, 0)^2] over a tanh actor's pre-activations u (pi = tanh(u)).
 
   Not in the paper: it keeps u where tanh'(u) still passes the critic's gradient on
-  (``saturation``). At margin 0 it is E[u^2] to the bit (|u| |u| = u u in floating point),
-  and its gradient 2 u / n.
+  (``saturation``). ``margin`` is a static config value.
 
   >>> float(preactivation_penalty(jnp.array([[0.5, -4.0], [3.0, 2.0]]), margin=2.0))
   1.25
   """
+  if margin == 0:
+    # E[u^2] as written before the margin existed: the same value through relu(|u|) would
+    # reach XLA as other operations, whose gradient rounds differently (a changed learner).
+    return jnp.mean(jnp.square(u))
   return jnp.mean(jnp.square(jax.nn.relu(jnp.abs(u) - margin)))
 
 
