@@ -103,7 +103,9 @@ class D4PGConfig:
   may sit near its bounds (|pi| up to tanh(m): 0.995 at m = 3, where tanh' is still 1 % of its
   value at 0) but not run past them. At m = 0 (the default) the penalty is lambda E[u^2]. Ours:
   on acrobot_swingup, whose learning seeds act at |a| > 0.99 in half their action components,
-  m = 0 held that fraction at 0.05-0.07 and took 1.8x the time to 150 (one H100, session 54)."""
+  m = 0 held that fraction at 0.05-0.07 and took 1.8x the time to 150 (one H100, session 54).
+  On the CPU m = 3 freed cartpole_swingup's frozen seeds at Adam 1e-3 as m = 0 did, and cost
+  less at 3e-4 (benchmarks/results/2026-12-25-cpu-s54/)."""
   t_target: int = 100
   """Learner steps between copies of the online networks into the target networks."""
   target_polyak: float = 0.0
