@@ -182,3 +182,16 @@ def test_the_tracked_tree_leaves_a_first_call_room_for_its_wheels():
   assert tree_mib + FIRST_CALL_WHEELS_MIB <= DEVICE_TRANSFER_MIB - 4, (
       f"the tracked tree is {tree_mib:.1f} MiB: with the first call's wheels it no longer fits "
       f"a device call; slim benchmarks/results (the largest: git ls-files | xargs du | sort -n)")
+
+
+def test_results_reports_are_committed_without_svgs():
+  """A results folder's report is made with ``d4pg-bench report ... --no-svg``: its SVGs were
+  9.2 MiB of the 31.7 MiB tree in session 54, which removed them (git's history keeps them),
+  and the PNGs show the same figures."""
+  root = CAMPAIGN.parent.parent
+  listed = subprocess.run(["git", "-C", str(root), "ls-files", "benchmarks/results/*.svg"],
+                          capture_output=True, text=True)
+  if listed.returncode:
+    pytest.skip("not a git checkout")
+  assert not listed.stdout.split(), (
+      "SVGs under benchmarks/results (remake the report with --no-svg): " + listed.stdout[:300])
