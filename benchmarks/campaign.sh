@@ -699,6 +699,13 @@ case $part in
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
         EVAL_EVERY=250000 EVAL_BATCH=5 train d4pg cartpole_swingup 1.0 230 \
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;
+  # s54b: the same margin where the plain penalty helped or cost nothing: finger_turn_hard
+  # (every seed to 700 and held with it, s54) and cheetah_run (the same env steps to 600, s53),
+  # at s53a's and s47c's grids and limits. Not a machine's first call.
+  s54b) EVAL_EVERY=300000 EVAL_BATCH=5 train d4pg finger_turn_hard 1.0 300 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
+        EVAL_EVERY=400000 EVAL_BATCH=5 train d4pg cheetah_run 1.0 260 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
@@ -719,7 +726,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s54b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
