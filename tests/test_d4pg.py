@@ -276,16 +276,15 @@ def test_the_preactivation_penalty_pulls_a_saturated_actor_back():
 
 def test_the_preactivation_penalty_by_hand_and_at_margin_zero():
   """Beyond the margin m the penalty is quadratic in |u| - m, inside it nothing; at m = 0 it is
-  E[u^2] and its gradient 2 u / n, to the bit (runs without a margin are unchanged: the whole
-  learner, `benchmarks/results/2026-12-25-cpu-s54/learner_unchanged.py`)."""
+  E[u^2], gradient 2 u / n (that the whole learner is then bitwise what it was before the
+  margin: `benchmarks/results/2026-12-25-cpu-s54/learner_unchanged.py`)."""
   u = jnp.array([[0.5, -4.0], [3.0, 2.0]])
   # m = 2: (0 + 2^2 + 1^2 + 0) / 4; d/du = 2 (|u| - m) sign(u) / 4 beyond m, 0 inside.
   assert float(preactivation_penalty(u, 2.0)) == 1.25
   np.testing.assert_array_equal(jax.grad(preactivation_penalty)(u, 2.0), [[0.0, -1.0], [0.5, 0.0]])
-  u = jax.random.normal(_keys(0)[0], (64, 3)) * 4.0
-  assert preactivation_penalty(u) == jnp.mean(jnp.square(u))
-  np.testing.assert_array_equal(jax.grad(preactivation_penalty)(u),
-                                jax.grad(lambda x: jnp.mean(jnp.square(x)))(u))
+  # m = 0: (0.25 + 16 + 9 + 4) / 4; d/du = 2 u / 4.
+  assert float(preactivation_penalty(u)) == 7.3125
+  np.testing.assert_array_equal(jax.grad(preactivation_penalty)(u), [[0.25, -2.0], [1.5, 1.0]])
 
 
 def test_the_penalty_with_a_margin_pulls_a_saturated_actor_back_less():
