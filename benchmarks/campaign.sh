@@ -706,6 +706,20 @@ case $part in
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
         EVAL_EVERY=400000 EVAL_BATCH=5 train d4pg cheetah_run 1.0 260 \
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;
+  # s55a: acrobot_swingup's target on one card. Brax PPO has run that task only on an H200
+  # (63.3 s to 150, s40), the margin on an H100 (18.7 s, s55): both on one machine here, the
+  # margin's 3 seeds first (a machine's first compile in it, as s54a).
+  s55a) EVAL_EVERY=300000 EVAL_BATCH=5 train d4pg acrobot_swingup 1.0 260 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
+        anchor ppo acrobot_swingup 1.0 220 ;;
+  # s55b: what s54b's call cut. cheetah_run at one evaluation per call: s54b's one call of five
+  # took 189 s there (s47c's single ones 1.4 s each), which left it 23 s of training. Then
+  # cartpole_swingup's seeds 3-5 with the margin (s54a's 0-2 all reached 800 and none froze,
+  # but they fell back between evaluations more than the plain penalty's six seeds did).
+  s55b) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 260 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
+        EVAL_EVERY=250000 EVAL_BATCH=5 SEED=3 train d4pg cartpole_swingup 1.0 200 \
+          d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
@@ -726,7 +740,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s54b, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s54b, s55a, s55b, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
