@@ -712,11 +712,13 @@ case $part in
   s55a) EVAL_EVERY=300000 EVAL_BATCH=5 train d4pg acrobot_swingup 1.0 260 \
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
         anchor ppo acrobot_swingup 1.0 220 ;;
-  # s55b: what s54b's call cut. cheetah_run at one evaluation per call: s54b's one call of five
-  # took 189 s there (s47c's single ones 1.4 s each), which left it 23 s of training. Then
-  # cartpole_swingup's seeds 3-5 with the margin (s54a's 0-2 all reached 800 and none froze,
-  # but they fell back between evaluations more than the plain penalty's six seeds did).
-  s55b) EVAL_EVERY=400000 train d4pg cheetah_run 1.0 260 \
+  # s55b: what s54b's call cut. cheetah_run's margin at five evaluations per call: s54b's one
+  # call of five took 189 s (s47c's single evaluations 1.4 s each), each step of the episode
+  # computing a fresh start (200 physics steps) under the unnamed vmap over snapshots; fixed in
+  # session 55, so this is the fix on a GPU too. Then cartpole_swingup's seeds 3-5 with the
+  # margin (s54a's 0-2 all reached 800 and none froze, but they fell back between evaluations
+  # more than the plain penalty's six seeds did).
+  s55b) EVAL_EVERY=400000 EVAL_BATCH=5 train d4pg cheetah_run 1.0 260 \
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}"
         EVAL_EVERY=250000 EVAL_BATCH=5 SEED=3 train d4pg cartpole_swingup 1.0 200 \
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;

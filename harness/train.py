@@ -33,6 +33,7 @@ from harness.evaluation import evaluate
 from harness.meta import meta as make_meta
 from harness.progress import Progress
 from tasks import get_task, make_env
+from tasks.env import SNAPSHOT_AXIS
 from tasks.registry import check_backend
 
 ProgressFn = Callable[[int, dict[str, Any]], None]
@@ -120,9 +121,10 @@ def _use_compile_cache(run: RunConfig) -> None:
 def eval_program(env, algo, eval_envs: int):
   """The evaluation as the harness jits it: policy params stacked [snapshots, seeds, ...] and
   keys [snapshots, seeds, 2] in, ``EvalResult`` [snapshots, seeds, eval_envs] out. One
-  snapshot (``eval_batch`` 1) or one seed runs without a vmap of one."""
+  snapshot (``eval_batch`` 1) or one seed runs without a vmap of one. The vmap over snapshots
+  is named, so that the env's restart stays a ``cond`` (``tasks.env._any_over_seeds``)."""
   return jax.jit(devices.over_leading(devices.per_seed(
-      lambda p, k: evaluate(env, algo.policy, p, k, eval_envs))))
+      lambda p, k: evaluate(env, algo.policy, p, k, eval_envs)), SNAPSHOT_AXIS))
 
 
 def _timed(fn: Callable[[], Any]) -> tuple[Any, float]:

@@ -29,10 +29,10 @@ Done envs restart automatically inside ``step``, in one of two ways (``RESTARTS`
 
 The algorithms call ``refill`` once per unroll, after their scan of steps (with ``"cond"`` it
 does nothing). Under ``jax.vmap`` a batched predicate would turn either ``cond`` into a
-``select`` that computes starts every time; a vmap over seeds named ``SEED_AXIS`` keeps it a
-``cond`` (decided over all seeds, each seed's own envs and RNG untouched unless they need
-starts). Under any vmap, mjx and brax reset and step all the seeds' envs as one batch of S K
-(``_vmap_envs``).
+``select`` that computes starts every time; a vmap over seeds named ``SEED_AXIS``, or over
+policy snapshots named ``SNAPSHOT_AXIS``, keeps it a ``cond`` (decided over all of them, each
+one's own envs and RNG untouched unless they need starts). Under any vmap, mjx and brax reset
+and step all the seeds' envs as one batch of S K (``_vmap_envs``).
 """
 
 from __future__ import annotations
@@ -62,13 +62,25 @@ RESTARTS = ("cond", "ahead")
 SEED_AXIS = "seeds"
 """Name that callers give a ``jax.vmap`` over independent seeds (see the module docstring)."""
 
+SNAPSHOT_AXIS = "snapshots"
+"""Name that callers give a ``jax.vmap`` over policy snapshots evaluated in one program
+(``harness.train.eval_program``): independent episodes, as seeds are."""
+
 
 def _any_over_seeds(flag: jax.Array) -> jax.Array:
-  """``flag`` OR-ed over the seed axis when one is bound, so the predicate is unbatched."""
-  try:
-    return jax.lax.pmax(flag.astype(jnp.int32), SEED_AXIS) > 0
-  except NameError:  # not under a vmap over seeds
-    return flag
+  """``flag`` OR-ed over each bound seed or snapshot axis, so the predicate is unbatched.
+
+  Under an unnamed vmap the restart's ``select`` would compute fresh starts at every step:
+  cheetah_run's start settles the body for 200 physics steps, so five snapshots evaluated so
+  took 189 s on an H100, a single one 1.4 s (benchmarks/results/2026-12-25-h100-s55/).
+  """
+  flag = flag.astype(jnp.int32)
+  for axis in (SEED_AXIS, SNAPSHOT_AXIS):
+    try:
+      flag = jax.lax.pmax(flag, axis)
+    except NameError:  # not under that vmap
+      pass
+  return flag > 0
 
 
 @flax.struct.dataclass

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import types
+
 import flax.struct
 import jax
 import jax.numpy as jnp
@@ -366,6 +368,25 @@ def test_seeds_vmapped_keep_the_restart_a_cond_and_their_own_streams(restart):
   assert len(np.unique(horizons)) > 4  # new starts were drawn
   jaxpr = str(jax.make_jaxpr(jax.vmap(run, axis_name=SEED_AXIS))(keys))
   assert "cond[" in jaxpr
+
+
+def test_snapshots_evaluated_together_keep_the_restart_a_cond():
+  """The harness evaluates ``eval_batch`` policy snapshots in one program: under its vmap over
+  snapshots the restart's cond stays a cond, not a select that draws fresh starts at every
+  step (cheetah_run's start settles the body for 200 physics steps: five snapshots took 189 s
+  on an H100 so, one 1.4 s; session 55), and each snapshot's returns are its own alone."""
+  from harness.train import eval_program
+  env = _toy_env("cond")
+  algo = types.SimpleNamespace(policy=lambda params, obs: jnp.zeros(obs.shape[:-1] + (1,)))
+  evaluate = eval_program(env, algo, 3)
+  params = jnp.zeros((4, 2, 1))  # [snapshots, seeds, ...]
+  keys = jax.random.split(jax.random.PRNGKey(0), 8).reshape(4, 2, -1)
+  together = evaluate(params, keys)
+  for i in range(4):
+    alone = evaluate(params[i:i + 1], keys[i:i + 1])
+    np.testing.assert_array_equal(alone.lengths[0], together.lengths[i])
+  assert len(np.unique(np.asarray(together.lengths))) > 3  # episodes of different lengths
+  assert "cond[" in str(jax.make_jaxpr(evaluate)(params, keys))
 
 
 def test_seeds_vmapped_step_their_envs_as_one_batch():
