@@ -122,7 +122,7 @@ def eval_program(env, algo, eval_envs: int):
   """The evaluation as the harness jits it: policy params stacked [snapshots, seeds, ...] and
   keys [snapshots, seeds, 2] in, ``EvalResult`` [snapshots, seeds, eval_envs] out. One
   snapshot (``eval_batch`` 1) or one seed runs without a vmap of one. The vmap over snapshots
-  is named, so that the env's restart stays a ``cond`` (``tasks.env._any_over_seeds``)."""
+  is named, so that the env's restart stays a ``cond`` (``tasks.env.INDEPENDENT_AXES``)."""
   return jax.jit(devices.over_leading(devices.per_seed(
       lambda p, k: evaluate(env, algo.policy, p, k, eval_envs)), SNAPSHOT_AXIS))
 

@@ -66,16 +66,19 @@ SNAPSHOT_AXIS = "snapshots"
 """Name that callers give a ``jax.vmap`` over policy snapshots evaluated in one program
 (``harness.train.eval_program``): independent episodes, as seeds are."""
 
+INDEPENDENT_AXES = (SEED_AXIS, SNAPSHOT_AXIS)
+"""The named vmaps whose members run their envs independently: the restart decides over them."""
 
-def _any_over_seeds(flag: jax.Array) -> jax.Array:
-  """``flag`` OR-ed over each bound seed or snapshot axis, so the predicate is unbatched.
+
+def _any_over_independent(flag: jax.Array) -> jax.Array:
+  """``flag`` OR-ed over each bound axis of ``INDEPENDENT_AXES``, so the predicate is unbatched.
 
   Under an unnamed vmap the restart's ``select`` would compute fresh starts at every step:
   cheetah_run's start settles the body for 200 physics steps, so five snapshots evaluated so
   took 189 s on an H100, a single one 1.4 s (benchmarks/results/2026-12-25-h100-s55/).
   """
   flag = flag.astype(jnp.int32)
-  for axis in (SEED_AXIS, SNAPSHOT_AXIS):
+  for axis in INDEPENDENT_AXES:
     try:
       flag = jax.lax.pmax(flag, axis)
     except NameError:  # not under that vmap
@@ -180,7 +183,7 @@ class BatchedEnv:
       state = _restart(state, done, state.next_start).replace(
           start_used=jnp.maximum(state.start_used, done))
     else:
-      state = jax.lax.cond(_any_over_seeds(jnp.any(done > 0)), self._reset_done,
+      state = jax.lax.cond(_any_over_independent(jnp.any(done > 0)), self._reset_done,
                            lambda s, d: s, state, done)
     return state, result
 
@@ -194,7 +197,7 @@ class BatchedEnv:
     if self.restart != "ahead":
       return state
     used = state.start_used > 0
-    return jax.lax.cond(_any_over_seeds(jnp.any(used)), self._draw_starts, lambda s, u: s,
+    return jax.lax.cond(_any_over_independent(jnp.any(used)), self._draw_starts, lambda s, u: s,
                         state, used)
 
   def _draw_starts(self, state: EnvState, used: jax.Array) -> EnvState:
