@@ -101,7 +101,7 @@ def test_task_backends_replace_the_backends_for_their_task(tmp_path, capsys):
   assert not out.exists()
 
 
-@pytest.mark.parametrize("name, cells", [("quick", 2), ("control_ablation", 54), ("suite", 60)])
+@pytest.mark.parametrize("name, cells", [("quick", 2), ("control_ablation", 54), ("suite", 66)])
 def test_shipped_specs_validate(capsys, name, cells):
   assert main(["sweep", f"sweeps/{name}.toml", "--dry-run"]) == 0
   assert len(capsys.readouterr().out.splitlines()) == cells
