@@ -7,10 +7,12 @@ Compiling MJX programs dominates these tests on CPU, so two things keep it down:
 * ``compile_cache`` is a persistent XLA cache shared by every harness run of a test module,
   in this process and in the ``d4pg-bench`` subprocesses, so each training program is
   compiled once however many runs (resume, interruption, ...) use it.
+* ``fast_compiles`` gives one test FAST_COMPILE alone, for a benchmark script run end to end.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pathlib
 import subprocess
@@ -51,6 +53,27 @@ def fast_compile():
   return compile_
 
 
+@contextlib.contextmanager
+def _lowered_compiles_fast():
+  """Every ``lower(...).compile()`` made, meanwhile, with FAST_COMPILE under its own options."""
+  compile_ = jax.stages.Lowered.compile
+
+  def fast(self, compiler_options=None, **kw):
+    return compile_(self, compiler_options={**FAST_COMPILE, **(compiler_options or {})}, **kw)
+
+  with pytest.MonkeyPatch.context() as mp:
+    mp.setattr(jax.stages.Lowered, "compile", fast)
+    yield
+
+
+@pytest.fixture
+def fast_compiles():
+  """For the test: ``lower(...).compile()``, through which the harness and the benchmark
+  scripts compile, with FAST_COMPILE; no compilation cache."""
+  with _lowered_compiles_fast():
+    yield
+
+
 @pytest.fixture(scope="module")
 def compile_cache(tmp_path_factory):
   """For the module: a persistent compilation cache (yields its directory), and the harness's
@@ -64,13 +87,7 @@ def compile_cache(tmp_path_factory):
   for name, value in zip(_CACHE_FLAGS, (str(path), 0.0, 0, -1)):
     jax.config.update(name, value)
   cc.reset_cache()
-  compile_ = jax.stages.Lowered.compile
-
-  def fast(self, compiler_options=None, **kw):
-    return compile_(self, compiler_options={**FAST_COMPILE, **(compiler_options or {})}, **kw)
-
-  with pytest.MonkeyPatch.context() as mp:
-    mp.setattr(jax.stages.Lowered, "compile", fast)
+  with _lowered_compiles_fast():
     yield path
   for name, value in old.items():
     jax.config.update(name, value)
