@@ -23,8 +23,10 @@ from benchmarks import anchor_brax, bench_eval, bench_learner, bench_ppo_step, b
 from harness import cli
 
 CAMPAIGN = pathlib.Path(__file__).parent.parent / "benchmarks" / "campaign.sh"
+ONE_RUN = ("train", "anchor")
+"""The parts that run the one command given after OUT."""
 PARTS = [p for labels in re.findall(r"^  ([\w|]+)\)", CAMPAIGN.read_text(), re.M)
-         for p in labels.split("|")]
+         for p in labels.split("|") if p not in ONE_RUN]
 DEVICE_CALL_S = 600
 """The device's limit on one command (``run``'s per_call_limit_s)."""
 CALL_OVERHEAD_S = 20
@@ -42,9 +44,9 @@ class _Parsed(BaseException):
   own error handling (``except Exception``) can take it for a failure."""
 
 
-def _commands(part: str, tmp_path: pathlib.Path) -> list[tuple[float, list[str]]]:
-  """The commands that ``campaign.sh part`` hands to ``timeout``, in order, each with its
-  limit in seconds."""
+def _commands(part: str, tmp_path: pathlib.Path, *args: str) -> list[tuple[float, list[str]]]:
+  """The commands that ``campaign.sh part OUT args...`` hands to ``timeout``, in order, each
+  with its limit in seconds."""
   stub, log = tmp_path / "bin", tmp_path / "commands"
   stub.mkdir()
   (stub / "timeout").write_text('#!/bin/sh\nprintf "%s\\037" "$@" >> "$CAMPAIGN_LOG"\n'
@@ -54,7 +56,7 @@ def _commands(part: str, tmp_path: pathlib.Path) -> list[tuple[float, list[str]]
          "CAMPAIGN_TMP": str(tmp_path)}
   # To a file, not a pipe: the script's packer sleeps on in the background, holding any pipe.
   with open(tmp_path / "campaign.log", "w") as out:
-    rc = subprocess.run(["bash", str(CAMPAIGN), part, str(tmp_path / "out")], env=env,
+    rc = subprocess.run(["bash", str(CAMPAIGN), part, str(tmp_path / "out"), *args], env=env,
                         timeout=120, stdout=out, stderr=subprocess.STDOUT).returncode
   assert rc == 0, (tmp_path / "campaign.log").read_text()
   fields = [line.split("\x1f")[:-1] for line in log.read_text().splitlines()]
@@ -100,6 +102,34 @@ def test_every_command_of_the_part_parses(part, commands_of, monkeypatch):
     assert command[:2] == ["python", "-m"] and command[2] in MAINS, command
     with pytest.raises(_Parsed):
       MAINS[command[2]](command[3:])
+
+
+@pytest.mark.parametrize("args,main", [
+    (["train", "d4pg", "cartpole_swingup", "1.0", "170", "d4pg_b4096_lr1e-3_pen1e-2_m3",
+      "--batch-size", "4096"], "harness.cli"),
+    (["anchor", "ppo", "finger_turn_hard", "1.0", "210"], "benchmarks.anchor_brax")])
+def test_one_run_given_after_out_runs_as_a_part(args, main, tmp_path):
+  """``campaign.sh train OUT ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]`` (``anchor``
+  alike) runs that one command under its limit, and packs what it wrote as a part does."""
+  ((limit, command),) = _commands(args[0], tmp_path, *args[1:])
+  assert limit == float(args[4]) and command[2] == main
+  flags = command[3:]
+  assert flags[flags.index("--task") + 1] == args[2]
+  assert flags[flags.index("--algo") + 1] == args[1]
+  if main == "harness.cli":
+    assert flags[flags.index("--name") + 1] == args[5] and flags[-2:] == args[6:]
+  assert (tmp_path / "out" / "results.tgz").is_file()
+
+
+@pytest.mark.parametrize("part", ONE_RUN)
+def test_one_run_without_its_arguments_stops(part, tmp_path):
+  """``campaign.sh train OUT`` with fewer than its five arguments is a mistake, not a run
+  of nothing: it says how to call it and ends with 2."""
+  done = subprocess.run(["bash", str(CAMPAIGN), part, str(tmp_path / "out"), "d4pg"],
+                        env={**os.environ, "CAMPAIGN_TMP": str(tmp_path)}, capture_output=True,
+                        text=True, timeout=60)
+  assert done.returncode == 2
+  assert f"usage: campaign.sh {part} OUT ALGO TASK MINUTES LIMIT_S" in done.stderr
 
 
 @pytest.mark.parametrize("path,kept", [
