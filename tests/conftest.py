@@ -1,6 +1,6 @@
 """Shared fixtures for the task and harness tests.
 
-Compiling MJX programs dominates these tests on CPU, so two things keep it down:
+Compiling MJX programs dominates these tests on CPU, so these keep it down:
 
 * ``FAST_COMPILE``, XLA's cheapest CPU settings (these tests need correct results, not fast
   code), about halves compile times; ``fast_compile`` compiles a function with them.
