@@ -7,7 +7,8 @@ Compiling MJX programs dominates these tests on CPU, so these keep it down:
 * ``compile_cache`` is a persistent XLA cache shared by every harness run of a test module,
   in this process and in the ``d4pg-bench`` subprocesses, so each training program is
   compiled once however many runs (resume, interruption, ...) use it.
-* ``fast_compiles`` gives one test FAST_COMPILE alone, for a benchmark script run end to end.
+* ``lowered_compiles_fast`` gives one test FAST_COMPILE alone (no cache), for a benchmark
+  script run end to end; ``fast_compile`` above compiles one function.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ def fast_compile():
 
 
 @contextlib.contextmanager
-def _lowered_compiles_fast():
+def _patched_lowered_compile():
   """Every ``lower(...).compile()`` made, meanwhile, with FAST_COMPILE under its own options."""
   compile_ = jax.stages.Lowered.compile
 
@@ -67,10 +68,10 @@ def _lowered_compiles_fast():
 
 
 @pytest.fixture
-def fast_compiles():
+def lowered_compiles_fast():
   """For the test: ``lower(...).compile()``, through which the harness and the benchmark
   scripts compile, with FAST_COMPILE; no compilation cache."""
-  with _lowered_compiles_fast():
+  with _patched_lowered_compile():
     yield
 
 
@@ -87,7 +88,7 @@ def compile_cache(tmp_path_factory):
   for name, value in zip(_CACHE_FLAGS, (str(path), 0.0, 0, -1)):
     jax.config.update(name, value)
   cc.reset_cache()
-  with _lowered_compiles_fast():
+  with _patched_lowered_compile():
     yield path
   for name, value in old.items():
     jax.config.update(name, value)

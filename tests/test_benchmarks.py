@@ -245,7 +245,7 @@ def test_anchor_logs_are_readable_runs(tmp_path):
   np.testing.assert_allclose(run.series("updates_per_s"), [50.0, 50.0])
 
 
-@pytest.mark.usefixtures("fast_compiles")
+@pytest.mark.usefixtures("lowered_compiles_fast")
 def test_bench_sim_writes_a_row_per_measurement(tmp_path):
   """A row for restart "cond" and one per refill interval of restart "ahead" (0: once per
   scan, here of 3 steps); run_s is rounded to 1e-6 s and the rate to 1 step/s, so the rate
@@ -484,7 +484,7 @@ def _toy_bench_learner(tmp_path, monkeypatch, *flags) -> list[dict]:
   return json.loads(out.read_text())["rows"]
 
 
-@pytest.mark.usefixtures("fast_compiles")
+@pytest.mark.usefixtures("lowered_compiles_fast")
 def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
   """bench-learner end to end, traced: every measurement ends as a row and no trace as an
   error row. A mistake that only running finds (session 6 left a name undefined in the
@@ -508,7 +508,7 @@ def test_bench_learner_runs_every_part_it_records(tmp_path, monkeypatch):
                        "draw_levels_4", "gather", "update", "step"))
 
 
-@pytest.mark.usefixtures("fast_compiles")
+@pytest.mark.usefixtures("lowered_compiles_fast")
 def test_bench_learner_times_each_number_of_seeds(tmp_path, monkeypatch):
   """``--seeds 1 2``: the learner as it is and the loop split at 1 and 2 seeds in one
   program; the program's rates are the seeds' times the per-seed ones."""
@@ -560,7 +560,7 @@ def test_the_breakdown_traces_the_sampler_with_the_search_it_is_given():
   assert replay._first_above is library
 
 
-@pytest.mark.usefixtures("fast_compiles")
+@pytest.mark.usefixtures("lowered_compiles_fast")
 def test_bench_learner_records_a_failed_candidate_and_goes_on(tmp_path, monkeypatch):
   """A candidate the compiler rejects becomes an error row; the candidates after it still
   run (on a GPU call, they are what the call was for)."""
