@@ -140,8 +140,8 @@ sim_restarts() {  # sim_restarts LIMIT_S
   pack
 }
 # PPO's minibatch step, ours beside Brax's in one process (bench_ppo_step).
-ppo_step() {  # ppo_step LIMIT_S
-  timeout "$1" python -m benchmarks.bench_ppo_step --task walker_walk --batch-sizes 1024 256 \
+ppo_step() {  # ppo_step LIMIT_S [TASK]
+  timeout "$1" python -m benchmarks.bench_ppo_step --task "${2:-walker_walk}" --batch-sizes 1024 256 \
     --repeats 100 --out "$out/ppo_step.json" 2> "$out/ppo_step.log"
   pack
 }
@@ -746,6 +746,12 @@ case $part in
   # first compile (132 s on cheetah_run, s49).
   s57a) EVAL_EVERY=400000 EVAL_BATCH=5 train d4pg cheetah_run 1.0 260 \
           d4pg_b4096_lr1e-3_pen1e-2_m3 "${B4096_LR1E3[@]}" "${PEN_M3[@]}" ;;
+  # s58a: acrobot_swingup's PPO rate pair again in the other order (Brax PPO first), then
+  # PPO's minibatch step on that task, ours beside Brax's: s42d's 0.98x (one call, session 57)
+  # is 2 %, inside the step's own 0.98-1.02x on walker_walk (s32).
+  s58a) anchor ppo acrobot_swingup 0.5 150
+        EVAL_EVERY=4915200 SEEDS=1 train ppo acrobot_swingup 0.5 150 ppo_1seed
+        ppo_step 110 acrobot_swingup ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which
@@ -766,7 +772,7 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (train, anchor, 1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s54b, s55a, s55b, s56a, s56b, s57a, s7s, s9s)"; exit 2 ;;
+  *) echo "unknown part '$part' (train, anchor, 1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s54b, s55a, s55b, s56a, s56b, s57a, s58a, s7s, s9s)"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40
