@@ -141,8 +141,8 @@ sim_restarts() {  # sim_restarts LIMIT_S
 }
 # PPO's minibatch step, ours beside Brax's in one process (bench_ppo_step).
 ppo_step() {  # ppo_step LIMIT_S [TASK]
-  timeout "$1" python -m benchmarks.bench_ppo_step --task "${2:-walker_walk}" --batch-sizes 1024 256 \
-    --repeats 100 --out "$out/ppo_step.json" 2> "$out/ppo_step.log"
+  timeout "$1" python -m benchmarks.bench_ppo_step --task "${2:-walker_walk}" \
+    --batch-sizes 1024 256 --repeats 100 --out "$out/ppo_step.json" 2> "$out/ppo_step.log"
   pack
 }
 
