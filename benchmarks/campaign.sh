@@ -772,7 +772,9 @@ case $part in
         at_loop_shape cheetah_run 170 bf16 --candidates bf16 --loop-candidates bf16
         EVAL_EVERY=500000 SEEDS=1 SEED=0 train d4pg cartpole_swingup 1.0 190 \
           d4pg_b4096_lr1e-3_bf16_1seed "${B4096_LR1E3[@]}" --compute-dtype bfloat16 ;;
-  *) echo "unknown part '$part' (train, anchor, 1, 1s, 2, 2b, 3, s3 to s24, s25a, s25c, s25d, s28a-s28d, s29a-s29d, s29h, s30a, s30b, s31a, s32a-s32d, s34a-s34f, s35a, s35w, s36a-s36c, s37a, s38a-s38c, s39a-s39f, s40a-s40e, s41a, s41b, s42a-s42e, s43a-s43f, s44a, s45a-s45e, s46a, s46b, s47a-s47c, s48a-s48c, s49a-s49f, s50a, s50b, s51a-s51c, s52a, s53a, s53b, s54a, s54b, s55a, s55b, s56a, s56b, s57a, s58a, s7s, s9s)"; exit 2 ;;
+  # The parts are this script's own case labels, so the list cannot fall behind them.
+  *) echo "unknown part '$part' (valid: $(grep -oE '^  [[:alnum:]_|]+\)' "$0" | tr -d ' )' |
+       tr '|' '\n' | paste -sd, - | sed 's/,/, /g'))"; exit 2 ;;
 esac
 pack
 ls -R "$out" | head -40

@@ -132,6 +132,16 @@ def test_one_run_without_its_arguments_stops(part, tmp_path):
   assert f"usage: campaign.sh {part} OUT ALGO TASK MINUTES LIMIT_S" in done.stderr
 
 
+def test_an_unknown_part_names_every_part(tmp_path):
+  """A part that the script lacks ends with 2 and lists the parts it has: its case labels."""
+  done = subprocess.run(["bash", str(CAMPAIGN), "s0z", str(tmp_path / "out")],
+                        env={**os.environ, "CAMPAIGN_TMP": str(tmp_path)}, capture_output=True,
+                        text=True, timeout=60)
+  assert done.returncode == 2
+  listed = re.search(r"unknown part 's0z' \(valid: (.*)\)", done.stdout).group(1).split(", ")
+  assert listed == [*ONE_RUN, *PARTS]
+
+
 @pytest.mark.parametrize("path,kept", [
     ("benchmarks/results/D-card-sN/callN-PART/runs/RUN-seed0/metrics.jsonl", True),
     ("benchmarks/results/D-card-sN/callN-PART/runs/RUN-seed0/meta.json", True),
