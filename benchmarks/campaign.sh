@@ -752,6 +752,14 @@ case $part in
   s58a) anchor ppo acrobot_swingup 0.5 150
         EVAL_EVERY=4915200 SEEDS=1 train ppo acrobot_swingup 0.5 150 ppo_1seed
         ppo_step 110 acrobot_swingup ;;
+  # s59a, s59b: cheetah_run's PPO rate pair, in two calls on one machine, for the pair that
+  # s42e's and s45a's 200 s could not hold: Brax PPO on cheetah_run spends ~170-190 s before
+  # its first rate (start-up ~18 s, two evaluations that compile ~50 s each, its epoch's
+  # compile; session 58), a floor that test_campaign holds every later part to. s59a: Brax
+  # PPO, then PPO's minibatch step on that task; s59b: our PPO (its compile 167 s in s58).
+  s59a) anchor ppo cheetah_run 0.5 300
+        ppo_step 110 cheetah_run ;;
+  s59b) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 260 ppo_1seed ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which

@@ -200,6 +200,28 @@ def test_num_evals_reaches_the_anchor_only_where_set(commands_of):
   assert len(default) == 1 and "--num-evals" not in default[0]
 
 
+ANCHOR_FIRST_RATE_S = {("ppo", "cheetah_run"): 250}
+"""The least limit that lets a Brax anchor bring back a rate, where parts gave one less: Brax
+PPO on cheetah_run was cut at 186 s of its 200 s before its first training epoch came back,
+on an H100 (s48c, session 49) and twice on an H200 (s45a, s42e, session 58): start-up ~18 s,
+two evaluations that compile ~50 s each, the epoch's own compile (s49d's 330 s, session 50)."""
+RAN_UNDER_THE_FLOOR = {"s34c", "s34e", "s34f", "s42e", "s45a", "s48c"}
+"""Parts written before ``ANCHOR_FIRST_RATE_S`` was known, kept as the record of what their
+calls ran (s34e's Brax PPO ran its minute in 200 s on session 36's H200, an earlier tree)."""
+
+
+@pytest.mark.parametrize("part", PARTS)
+def test_an_anchor_gets_the_time_to_its_first_rate(part, commands_of):
+  if part in RAN_UNDER_THE_FLOOR:
+    return
+  for limit, command in commands_of(part):
+    if command[2] != "benchmarks.anchor_brax":
+      continue
+    args = command[3:]
+    key = args[args.index("--algo") + 1], args[args.index("--task") + 1]
+    assert limit >= ANCHOR_FIRST_RATE_S.get(key, 0), (part, key, limit)
+
+
 DEVICE_TRANSFER_MIB = 64
 """The device's limit on what one call carries: the tracked tree and the carried paths."""
 FIRST_CALL_WHEELS_MIB = 26
