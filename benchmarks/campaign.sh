@@ -753,13 +753,19 @@ case $part in
         EVAL_EVERY=4915200 SEEDS=1 train ppo acrobot_swingup 0.5 150 ppo_1seed
         ppo_step 110 acrobot_swingup ;;
   # s59a, s59b: cheetah_run's PPO rate pair, in two calls on one machine, for the pair that
-  # s42e's and s45a's 200 s could not hold: Brax PPO on cheetah_run spends ~170-190 s before
-  # its first rate (start-up ~18 s, two evaluations that compile ~50 s each, its epoch's
-  # compile; session 58), a floor that test_campaign holds every later part to. s59a: Brax
-  # PPO, then PPO's minibatch step on that task; s59b: our PPO (its compile 167 s in s58).
-  s59a) anchor ppo cheetah_run 0.5 300
+  # s42e's and s45a's 200 s could not hold. Brax PPO on cheetah_run was still in its first
+  # epoch's compile at 186 s (s48c on an H100, s45a and s42e on an H200; two evaluations that
+  # compile ~50 s each come first) and had three epochs, 45.5 s of training, by 309 s (s49d);
+  # test_campaign holds every later part to that floor. s59a: Brax PPO for two epochs (its
+  # rate from the second), then PPO's minibatch step on that task; s59b: our PPO (its compile
+  # took 167 s on s58's H200).
+  s59a) anchor ppo cheetah_run 0.5 360
         ppo_step 110 cheetah_run ;;
   s59b) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 260 ppo_1seed ;;
+  # s59c, s59d: cheetah_run's one-seed D4PG (22.0 s to 600, s49, one H100) beside a full
+  # minute of Brax PPO on the same machine (its 45.5 s came from another H100, s50), two calls.
+  s59c) anchor ppo cheetah_run 1.0 440 ;;
+  s59d) alone_seeds cheetah_run 260 190 0 1 ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which

@@ -200,11 +200,11 @@ def test_num_evals_reaches_the_anchor_only_where_set(commands_of):
   assert len(default) == 1 and "--num-evals" not in default[0]
 
 
-ANCHOR_FIRST_RATE_S = {("ppo", "cheetah_run"): 250}
-"""The least limit that lets a Brax anchor bring back a rate, where parts gave one less: Brax
-PPO on cheetah_run was cut at 186 s of its 200 s before its first training epoch came back,
-on an H100 (s48c, session 49) and twice on an H200 (s45a, s42e, session 58): start-up ~18 s,
-two evaluations that compile ~50 s each, the epoch's own compile (s49d's 330 s, session 50)."""
+ANCHOR_FIRST_RATE_S = {("ppo", "cheetah_run"): 300}
+"""The least limit that lets a Brax anchor bring back a rate (two epochs: the first holds the
+compile), where parts gave one less: Brax PPO on cheetah_run was cut at 186 s of its 200 s in
+its first training epoch, on an H100 (s48c, session 49) and twice on an H200 (s45a, s42e,
+session 58), after two evaluations that compile ~50 s each; s49d had three epochs by 309 s."""
 RAN_UNDER_THE_FLOOR = {"s34c", "s34e", "s34f", "s42e", "s45a", "s48c"}
 """Parts written before ``ANCHOR_FIRST_RATE_S`` was known, kept as the record of what their
 calls ran (s34e's Brax PPO ran its minute in 200 s on session 36's H200, an earlier tree)."""
