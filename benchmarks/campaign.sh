@@ -8,6 +8,9 @@
 # results are written to /tmp/campaign/CALL; after every command, and every 15 s in between,
 # they are packed, with the runs' logs (config, meta, metrics; no checkpoints), into
 # OUT/results.tgz: one file comes back whatever the call's limit cuts off, up to the last 15 s.
+# As a part ends on a GPU, JAX's compilation cache goes into OUT/xla-CARD.tgz (its newest
+# programs, within 15 MiB: benchmarks/xla_cache.py); kept here in .device/xla/ (the newest
+# per card) and carried by a later call, it spares that call the compiles an earlier one did.
 set -u
 part=$1
 OUT_DIR=$2
@@ -45,6 +48,23 @@ then
 fi
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$out/card.txt" 2>&1
 date -u +%FT%TZ > "$out/date.txt"
+# JAX's compilation cache, for the harness's runs and the anchors (not warp's: harness.train's
+# _use_compile_cache), carried between machines by benchmarks/xla_cache.py: seeded from the
+# archives that a call carries in .device/xla/, packed into OUT/xla-CARD.tgz as the part ends.
+# A machine starts bare each session, and ~60 % of session 58's calls went to compiles.
+cache=${XLA_CACHE:-$HOME/.cache/d4pg-bench/xla}
+card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1 | tr 'A-Z ' 'a-z-' \
+  | tr -cd 'a-z0-9-')
+carried=${XLA_CARRIED:-.device/xla}
+if compgen -G "$carried/*.tgz" > /dev/null; then
+  python3 -m benchmarks.xla_cache seed "$cache" "$carried"/*.tgz >> "$out/xla_cache.log" 2>&1
+fi
+pack_cache() {  # only where there is a card: a CPU's programs serve no device call
+  [ -n "$card" ] && python3 -m benchmarks.xla_cache pack "$cache" "$OUT_DIR/xla-$card.tgz" \
+    >> "$out/xla_cache.log" 2>&1
+  pack
+}
+trap "kill $packer 2>/dev/null; pack_cache" EXIT
 
 # Same wall-clock budget for every run of a comparison; 3 seeds in one program (SEEDS=1 for
 # per-seed speed, SEED=S for its seed; BACKEND=warp for warp). EVAL_EVERY=N for fewer
@@ -58,6 +78,7 @@ train() {  # train ALGO TASK MINUTES LIMIT_S [NAME [OVERRIDES...]]
     --seeds "${SEEDS:-3}" --minutes "$3" --env-steps 2000000000 --eval-every "${EVAL_EVERY:-200000}" \
     ${EVAL_BATCH:+--eval-batch "$EVAL_BATCH"} \
     --out $runs --benchmark suite --no-checkpoint-replay --checkpoint-every 2000000000 --progress plain --name "$name" \
+    --compile-cache "$cache" \
     ${SEED:+--seed "$SEED"} "${@:6}" > "$out/${name}_$2${SEED:+_seed$SEED}.log" 2>&1
   pack
 }
@@ -83,10 +104,11 @@ alone_seeds() {  # alone_seeds TASK FIRST_LIMIT_S LIMIT_S SEED...
 # the 20 over Brax's step budget that --minutes gives (evaluation is outside the clock); SAC's
 # only: PPO's epoch under Playground's config is 9.8 M env steps at least (eval_interval).
 anchor() {  # anchor ALGO TASK MINUTES LIMIT_S
-  timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
-    --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
-    ${NUM_EVALS:+--num-evals "$NUM_EVALS"} \
-    > "$out/brax_$1_$2_seed${SEED:-0}.log" 2>&1
+  (if [ "${BACKEND:-mjx}" != warp ]; then export JAX_COMPILATION_CACHE_DIR=$cache; fi
+   timeout "$4" python -m benchmarks.anchor_brax --algo "$1" --task "$2" --backend "${BACKEND:-mjx}" \
+     --minutes "$3" --seed "${SEED:-0}" --out $runs --benchmark suite \
+     ${NUM_EVALS:+--num-evals "$NUM_EVALS"} \
+     > "$out/brax_$1_$2_seed${SEED:-0}.log" 2>&1)
   pack
 }
 sim() {  # sim BACKEND LIMIT_S TASKS... (SIZES="..." for other batch sizes)

@@ -15,6 +15,7 @@ import pathlib
 import re
 import stat
 import subprocess
+import tarfile
 
 import pytest
 import tyro
@@ -44,20 +45,32 @@ class _Parsed(BaseException):
   own error handling (``except Exception``) can take it for a failure."""
 
 
-def _commands(part: str, tmp_path: pathlib.Path, *args: str) -> list[tuple[float, list[str]]]:
+def _env(tmp_path: pathlib.Path) -> dict[str, str]:
+  """The script's environment with its folders under ``tmp_path``: its logs and runs, and the
+  compilation cache that it seeds and packs (not this host's, nor its carried archives)."""
+  return {**os.environ, "CAMPAIGN_TMP": str(tmp_path), "XLA_CACHE": str(tmp_path / "xla"),
+          "XLA_CARRIED": str(tmp_path / "carried")}
+
+
+def _commands(part: str, tmp_path: pathlib.Path, *args: str,
+              card: str = "") -> list[tuple[float, list[str]]]:
   """The commands that ``campaign.sh part OUT args...`` hands to ``timeout``, in order, each
-  with its limit in seconds."""
+  with its limit in seconds; with ``card``, on a machine whose nvidia-smi names that card."""
   stub, log = tmp_path / "bin", tmp_path / "commands"
   stub.mkdir()
   (stub / "timeout").write_text('#!/bin/sh\nprintf "%s\\037" "$@" >> "$CAMPAIGN_LOG"\n'
-                                'printf "\\n" >> "$CAMPAIGN_LOG"\n')
+                                'printf "\\n" >> "$CAMPAIGN_LOG"\n'
+                                'echo "${JAX_COMPILATION_CACHE_DIR:-}" >> "$CAMPAIGN_LOG.env"\n')
   (stub / "timeout").chmod(stat.S_IRWXU)
-  env = {**os.environ, "PATH": f"{stub}:{os.environ['PATH']}", "CAMPAIGN_LOG": str(log),
-         "CAMPAIGN_TMP": str(tmp_path)}
+  if card:
+    (stub / "nvidia-smi").write_text(f'#!/bin/sh\necho "{card}"\n')
+    (stub / "nvidia-smi").chmod(stat.S_IRWXU)
+  env = {**_env(tmp_path), "PATH": f"{stub}:{os.environ['PATH']}", "CAMPAIGN_LOG": str(log)}
   # To a file, not a pipe: the script's packer sleeps on in the background, holding any pipe.
   with open(tmp_path / "campaign.log", "w") as out:
     rc = subprocess.run(["bash", str(CAMPAIGN), part, str(tmp_path / "out"), *args], env=env,
-                        timeout=120, stdout=out, stderr=subprocess.STDOUT).returncode
+                        cwd=CAMPAIGN.parent.parent, timeout=120, stdout=out,
+                        stderr=subprocess.STDOUT).returncode
   assert rc == 0, (tmp_path / "campaign.log").read_text()
   fields = [line.split("\x1f")[:-1] for line in log.read_text().splitlines()]
   return [(float(f[0]), f[1:]) for f in fields]
@@ -121,12 +134,47 @@ def test_one_run_given_after_out_runs_as_a_part(args, main, tmp_path):
   assert (tmp_path / "out" / "results.tgz").is_file()
 
 
+def test_a_part_starts_from_the_carried_cache_and_packs_it_for_its_card(tmp_path):
+  """A call that carries ``.device/xla/*.tgz`` seeds JAX's cache with their programs, which
+  the harness and the anchors both compile into; as it ends, the part packs that cache into
+  ``OUT/xla-CARD.tgz``, named for the card that the next machine must match."""
+  carried, program = tmp_path / "carried", tmp_path / "program"
+  carried.mkdir()
+  program.write_bytes(b"an executable")
+  with tarfile.open(carried / "xla-nvidia-h200.tgz", "w:gz") as tar:
+    tar.add(program, arcname="jit_step-0123")
+  timed = _commands("train", tmp_path, "d4pg", "cartpole_swingup", "1.0", "170",
+                    card="NVIDIA H200")
+  assert (tmp_path / "xla" / "jit_step-0123").read_bytes() == b"an executable"
+  ((_, command),) = timed
+  assert command[command.index("--compile-cache") + 1] == str(tmp_path / "xla")
+  with tarfile.open(tmp_path / "out" / "xla-nvidia-h200.tgz") as tar:
+    assert tar.getnames() == ["jit_step-0123"]
+
+
+@pytest.mark.parametrize("backend,cached", [("mjx", True), ("warp", False)])
+def test_an_anchor_compiles_into_the_cache_but_on_warp(backend, cached, tmp_path, monkeypatch):
+  """Brax's programs go into the same cache through JAX's own variable; warp's kernels are
+  named at run time, so their programs stay out of it (harness.train's _use_compile_cache)."""
+  monkeypatch.setenv("BACKEND", backend)
+  _commands("anchor", tmp_path, "ppo", "cartpole_swingup", "1.0", "140")
+  env = (tmp_path / "commands.env").read_text().splitlines()
+  assert env == [str(tmp_path / "xla") if cached else ""]
+
+
+def test_a_part_on_a_cpu_packs_no_cache(tmp_path):
+  (tmp_path / "xla").mkdir()
+  (tmp_path / "xla" / "jit_step-0123").write_bytes(b"a CPU executable")
+  _commands("train", tmp_path, "d4pg", "cartpole_swingup", "1.0", "170")
+  assert not list((tmp_path / "out").glob("xla-*.tgz"))
+
+
 @pytest.mark.parametrize("part", ONE_RUN)
 def test_one_run_without_its_arguments_stops(part, tmp_path):
   """``campaign.sh train OUT`` with fewer than its five arguments is a mistake, not a run
   of nothing: it says how to call it and ends with 2."""
   done = subprocess.run(["bash", str(CAMPAIGN), part, str(tmp_path / "out"), "d4pg"],
-                        env={**os.environ, "CAMPAIGN_TMP": str(tmp_path)}, capture_output=True,
+                        env=_env(tmp_path), capture_output=True,
                         text=True, timeout=60)
   assert done.returncode == 2
   assert f"usage: campaign.sh {part} OUT ALGO TASK MINUTES LIMIT_S" in done.stderr
@@ -135,7 +183,7 @@ def test_one_run_without_its_arguments_stops(part, tmp_path):
 def test_an_unknown_part_names_every_part(tmp_path):
   """A part that the script lacks ends with 2 and lists the parts it has: its case labels."""
   done = subprocess.run(["bash", str(CAMPAIGN), "s0z", str(tmp_path / "out")],
-                        env={**os.environ, "CAMPAIGN_TMP": str(tmp_path)}, capture_output=True,
+                        env=_env(tmp_path), capture_output=True,
                         text=True, timeout=60)
   assert done.returncode == 2
   listed = re.search(r"unknown part 's0z' \(valid: (.*)\)", done.stdout).group(1).split(", ")
