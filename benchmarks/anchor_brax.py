@@ -125,6 +125,11 @@ BRAX_PMAP_AXIS = "i"
 """The axis name brax 0.14.2's PPO and SAC pmap over (their ``_PMAP_AXIS_NAME``)."""
 
 
+def _strong(a: jax.Array) -> jax.Array:
+  """``a`` without a weak type (itself where it has none): what a jitted program returns."""
+  return jnp.asarray(a, jnp.result_type(a))
+
+
 @contextlib.contextmanager
 def _brax_shims():
   """What brax 0.14.2 needs on a jax without ``device_put_replicated``, for the run only:
@@ -143,19 +148,20 @@ def _brax_shims():
     sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(BRAX_PMAP_AXIS))
     # Not weak-typed, as Brax's pmap returns them: a weak-typed first input (the
     # normaliser's std_eps) made the evaluator compile again at its second call.
-    stack = lambda a: jnp.broadcast_to(jnp.asarray(a, jnp.result_type(a)),
-                                       (len(devices),) + jnp.shape(a))
+    stack = lambda a: jnp.broadcast_to(_strong(a), (len(devices),) + jnp.shape(a))
     return jax.tree.map(lambda a: jax.device_put(stack(a), sharding), x)
 
   from brax.training import acting
   run_evaluation = acting.Evaluator.run_evaluation
 
   def run_evaluation_on_params_mesh(self, policy_params, *args, **kwargs):
-    # The evaluator's first donated state comes from a plain jit, unsharded, and every later
-    # one back from the evaluator on the parameters' mesh, so its second call compiled it
-    # again: start the state on that mesh.
+    # The evaluator's first donated state comes from a plain jit, unsharded and, on
+    # cheetah_run, with weak-typed times (its reset's data.time), and every later one back
+    # from the evaluator on the parameters' mesh and strongly typed, so its second call
+    # compiled it again (52 s on an H100, s50): start the state as it comes back.
     sharding = jax.tree.leaves(policy_params)[0].sharding
-    self._eval_state_to_donate = jax.device_put(self._eval_state_to_donate, sharding)
+    self._eval_state_to_donate = jax.device_put(
+        jax.tree.map(_strong, self._eval_state_to_donate), sharding)
     return run_evaluation(self, policy_params, *args, **kwargs)
 
   jax.device_put_replicated = device_put_replicated

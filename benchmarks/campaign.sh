@@ -776,9 +776,10 @@ case $part in
         ppo_step 110 acrobot_swingup ;;
   # s59a, s59b: cheetah_run's PPO rate pair, in two calls on one machine, for the pair that
   # s42e's and s45a's 200 s could not hold. Brax PPO on cheetah_run was still in its first
-  # epoch's compile at 186 s (s48c on an H100, s45a and s42e on an H200; two evaluations that
-  # compile ~50 s each come first) and had three epochs, 45.5 s of training, by 309 s (s49d);
-  # test_campaign holds every later part to that floor. s59a: Brax PPO for two epochs (its
+  # epoch at 186 s (s48c on an H100, s45a and s42e on an H200; its evaluation compiled ~50 s
+  # before that epoch, and again after it until session 58's fix, results/2026-12-25-cpu-s58)
+  # and had three epochs, 45.5 s of training, by 309 s (s49d); test_campaign holds every
+  # later part to that floor. s59a: Brax PPO for two epochs (its
   # rate from the second), then PPO's minibatch step on that task; s59b: our PPO (its compile
   # took 167 s on s58's H200).
   s59a) anchor ppo cheetah_run 0.5 360

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import types
 
 import jax
 import jax.numpy as jnp
@@ -176,6 +177,31 @@ def test_brax_evaluator_compiles_once_under_the_shim():
       evaluator.run_evaluation(params, {})
   assert evaluator._generate_eval_unroll._cache_size() == 1
   assert acting.Evaluator.run_evaluation is run_evaluation  # restored
+
+
+def test_the_evaluators_first_donated_state_is_strongly_typed(monkeypatch):
+  """cheetah_run's reset leaves data.time weak-typed, and the evaluator's state comes back
+  from its first call strongly typed: started weak, the evaluator compiled twice, 52 s more a
+  Brax PPO run on an H100 (s50; reproduced on the CPU in session 58). The shim starts it as it
+  comes back: here a reset's output with one weak leaf, evaluated by a stand-in."""
+  if hasattr(jax, "device_put_replicated"):
+    pytest.skip("this jax has its own device_put_replicated: no shim")
+  from brax.training import acting
+  seen = []
+  monkeypatch.setattr(acting.Evaluator, "run_evaluation",
+                      lambda self, params, *a, **k: seen.append(self._eval_state_to_donate))
+  reset = jax.jit(lambda: {"time": jax.lax.broadcast(jnp.asarray(0.0), (2,)),
+                           "pos": jnp.zeros(2)})
+  evaluator = types.SimpleNamespace(_eval_state_to_donate=reset())
+  assert evaluator._eval_state_to_donate["time"].weak_type
+  with anchor_brax._brax_shims():
+    params = jax.tree.map(lambda x: x[0], jax.device_put_replicated(
+        {"w": jnp.ones(3)}, jax.local_devices()))  # unpmapped, as Brax evaluates them
+    acting.Evaluator.run_evaluation(evaluator, params)
+  ((state,),) = [seen]
+  assert not any(leaf.weak_type for leaf in jax.tree.leaves(state))
+  assert state["time"].dtype == jnp.float32 and state["time"].tolist() == [0.0, 0.0]
+  assert state["pos"].sharding == jax.tree.leaves(params)[0].sharding
 
 
 def test_overrides_and_bad_settings():
