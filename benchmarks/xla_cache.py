@@ -2,12 +2,13 @@
 
 A device machine starts bare every session, so each session compiled again what the last one
 had: of session 58's 1 278 s of calls, ~60 % went to compiles (D4PG 187 s, our PPO 167 s,
-Brax SAC 65 s, two Brax PPO runs cut at 186 s inside theirs). JAX keys a cached program by the program with its
-debug information stripped, the device kind, the platform's version, the XLA flags and the
-compile options (``jax._src.cache_key``): nothing of the machine itself, so on the same kind of
-card and the same jaxlib a program cached by one machine loads on another, from a cache at the
-same path (the compile options name XLA's own caches inside it): ``campaign.sh``'s default,
-``$HOME/.cache/d4pg-bench/xla``, is root's on every device machine.
+Brax SAC 65 s, two Brax PPO runs cut at 186 s inside theirs). JAX keys a cached program by
+the program with its debug information stripped, the device kind, the platform's version,
+the XLA flags and the compile options (``jax._src.cache_key``): nothing of the machine
+itself, so on the same kind of card and the same jaxlib a program cached by one machine loads
+on another, from a cache at the same path (the compile options name XLA's own caches inside
+it): ``campaign.sh``'s default, ``$HOME/.cache/d4pg-bench/xla``, is root's on every device
+machine.
 
 ``campaign.sh`` packs its cache into ``OUT/xla-CARD.tgz`` when a part ends, newest entries
 first and within what a call may bring back (16 MiB a file); a later call that carries

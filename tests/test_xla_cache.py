@@ -96,7 +96,8 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
 events = []
 jax.monitoring.register_event_listener(lambda event, **kw: events.append(event))
 jax.jit(lambda x: (x * 2.0).sum())(jax.numpy.ones(7)).block_until_ready()
-print(sum(e.endswith("/cache_hits") for e in events), sum(e.endswith("/cache_misses") for e in events))
+count = lambda name: sum(e.endswith(name) for e in events)
+print(count("/cache_hits"), count("/cache_misses"))
 """
 
 
