@@ -252,16 +252,15 @@ ANCHOR_FIRST_RATE_S = {("ppo", "cheetah_run"): 300}
 """The least limit that lets a Brax anchor bring back a rate (two epochs: the first holds the
 compile), where parts gave one less: Brax PPO on cheetah_run was cut at 186 s of its 200 s in
 its first training epoch, on an H100 (s48c, session 49) and twice on an H200 (s45a, s42e,
-session 58), after two evaluations that compile ~50 s each; s49d had three epochs by 309 s."""
+session 58), after an evaluation that compiles ~50 s; s49d had three epochs by 309 s, with a
+second ~50 s compile that session 58 removed (results/2026-12-25-cpu-s58)."""
 RAN_UNDER_THE_FLOOR = {"s34c", "s34e", "s34f", "s42e", "s45a", "s48c"}
 """Parts written before ``ANCHOR_FIRST_RATE_S`` was known, kept as the record of what their
 calls ran (s34e's Brax PPO ran its minute in 200 s on session 36's H200, an earlier tree)."""
 
 
-@pytest.mark.parametrize("part", PARTS)
+@pytest.mark.parametrize("part", [p for p in PARTS if p not in RAN_UNDER_THE_FLOOR])
 def test_an_anchor_gets_the_time_to_its_first_rate(part, commands_of):
-  if part in RAN_UNDER_THE_FLOOR:
-    return
   for limit, command in commands_of(part):
     if command[2] != "benchmarks.anchor_brax":
       continue
