@@ -93,6 +93,17 @@ def test_every_part_is_found():
   assert len(PARTS) == len(set(PARTS))
 
 
+ANCHOR_FIRST_RATE_S = {("ppo", "cheetah_run"): 300}
+"""The least limit that lets a Brax anchor bring back a rate (two epochs: the first holds the
+compile), where parts gave one less: Brax PPO on cheetah_run was cut at 186 s of its 200 s in
+its first training epoch, on an H100 (s48c, session 49) and twice on an H200 (s45a, s42e,
+session 58), after an evaluation that compiles ~50 s; s49d had three epochs by 309 s, with a
+second ~50 s compile that session 58 removed (results/2026-12-25-cpu-s58)."""
+RAN_UNDER_THE_FLOOR = {"s34c", "s34e", "s34f", "s42e", "s45a", "s48c"}
+"""Parts written before ``ANCHOR_FIRST_RATE_S`` was known, kept as the record of what their
+calls ran (s34e's Brax PPO ran its minute in 200 s on session 36's H200, an earlier tree)."""
+
+
 @pytest.mark.parametrize("part", PARTS)
 def test_every_command_of_the_part_parses(part, commands_of, monkeypatch):
   timed = commands_of(part)
@@ -101,6 +112,12 @@ def test_every_command_of_the_part_parses(part, commands_of, monkeypatch):
   # than the call leaves them: its last command would lose its results with its log.
   limits = [limit for limit, _ in timed]
   assert sum(limits) <= DEVICE_CALL_S - CALL_OVERHEAD_S, (part, limits)
+  # ... nor one that gives a Brax anchor less than it spends before its first rate.
+  for limit, command in timed:
+    if command[2] == "benchmarks.anchor_brax" and part not in RAN_UNDER_THE_FLOOR:
+      args = command[3:]
+      key = args[args.index("--algo") + 1], args[args.index("--task") + 1]
+      assert limit >= ANCHOR_FIRST_RATE_S.get(key, 0), (part, key, limit)
   real_argparse, real_tyro = argparse.ArgumentParser.parse_args, tyro.cli
 
   def stop_after(parse):
@@ -246,27 +263,6 @@ def test_num_evals_reaches_the_anchor_only_where_set(commands_of):
       [("0", "80"), ("1", "80")]
   default = [c for _, c in commands_of("s36a") if c[2] == "benchmarks.anchor_brax"]
   assert len(default) == 1 and "--num-evals" not in default[0]
-
-
-ANCHOR_FIRST_RATE_S = {("ppo", "cheetah_run"): 300}
-"""The least limit that lets a Brax anchor bring back a rate (two epochs: the first holds the
-compile), where parts gave one less: Brax PPO on cheetah_run was cut at 186 s of its 200 s in
-its first training epoch, on an H100 (s48c, session 49) and twice on an H200 (s45a, s42e,
-session 58), after an evaluation that compiles ~50 s; s49d had three epochs by 309 s, with a
-second ~50 s compile that session 58 removed (results/2026-12-25-cpu-s58)."""
-RAN_UNDER_THE_FLOOR = {"s34c", "s34e", "s34f", "s42e", "s45a", "s48c"}
-"""Parts written before ``ANCHOR_FIRST_RATE_S`` was known, kept as the record of what their
-calls ran (s34e's Brax PPO ran its minute in 200 s on session 36's H200, an earlier tree)."""
-
-
-@pytest.mark.parametrize("part", [p for p in PARTS if p not in RAN_UNDER_THE_FLOOR])
-def test_an_anchor_gets_the_time_to_its_first_rate(part, commands_of):
-  for limit, command in commands_of(part):
-    if command[2] != "benchmarks.anchor_brax":
-      continue
-    args = command[3:]
-    key = args[args.index("--algo") + 1], args[args.index("--task") + 1]
-    assert limit >= ANCHOR_FIRST_RATE_S.get(key, 0), (part, key, limit)
 
 
 DEVICE_TRANSFER_MIB = 64
