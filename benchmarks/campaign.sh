@@ -52,7 +52,7 @@ date -u +%FT%TZ > "$out/date.txt"
 # _use_compile_cache), carried between machines by benchmarks/xla_cache.py: seeded from the
 # archives that a call carries in .device/xla/, packed into OUT/xla-CARD.tgz as the part ends.
 # A machine starts bare each session, and ~60 % of session 58's calls went to compiles.
-cache=${XLA_CACHE:-$HOME/.cache/d4pg-bench/xla}
+cache=${XLA_CACHE:-$HOME/.cache/d4pg-bench/xla}  # RunConfig.compile_cache's (test_campaign)
 card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1 | tr 'A-Z ' 'a-z-' \
   | tr -cd 'a-z0-9-')
 carried=${XLA_CARRIED:-.device/xla}
@@ -779,9 +779,8 @@ case $part in
   # epoch at 186 s (s48c on an H100, s45a and s42e on an H200; its evaluation compiled ~50 s
   # before that epoch, and again after it until session 58's fix, results/2026-12-25-cpu-s58)
   # and had three epochs, 45.5 s of training, by 309 s (s49d); test_campaign holds every
-  # later part to that floor. s59a: Brax PPO for two epochs (its
-  # rate from the second), then PPO's minibatch step on that task; s59b: our PPO (its compile
-  # took 167 s on s58's H200).
+  # later part to that floor. s59a: Brax PPO for two epochs (its rate from the second), then
+  # PPO's minibatch step on that task; s59b: our PPO (its compile took 167 s on s58's H200).
   s59a) anchor ppo cheetah_run 0.5 360
         ppo_step 110 cheetah_run ;;
   s59b) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 260 ppo_1seed ;;

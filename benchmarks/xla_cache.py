@@ -54,15 +54,19 @@ def _entries(cache: pathlib.Path) -> list[pathlib.Path]:
   return sorted(files, key=lambda p: p.stat().st_mtime, reverse=True)
 
 
-def _write(cache: pathlib.Path, files: list[pathlib.Path], out: pathlib.Path) -> int:
-  """Writes ``files`` (relative to ``cache``) to ``out`` through a temporary name, so that a
-  pack cut off mid-write never replaces a whole one; returns the archive's size."""
+def _write(cache: pathlib.Path, files: list[pathlib.Path], out: pathlib.Path, limit: int) -> int:
+  """Writes ``files`` (relative to ``cache``) to ``out`` if their archive is at most ``limit``
+  bytes; returns the archive's size either way. Through a temporary name, so that a pack cut
+  off mid-write, or one too large, never replaces a whole one."""
   tmp = out.with_name(f".{out.name}.{os.getpid()}")
   with tarfile.open(tmp, "w:gz") as tar:
     for f in files:
       tar.add(f, arcname=str(f.relative_to(cache)), recursive=False)
   size = tmp.stat().st_size
-  tmp.replace(out)
+  if size <= limit:
+    tmp.replace(out)
+  else:
+    tmp.unlink()
   return size
 
 
@@ -91,10 +95,9 @@ def pack(cache: pathlib.Path, out: pathlib.Path, max_mib: float = MAX_MIB) -> Pa
       raw += size
     if not chosen:
       break
-    size = _write(cache, chosen, out)
+    size = _write(cache, chosen, out, limit)
     if size <= limit:
       return Packed(len(chosen), len(files), raw, size)
-    out.unlink()
     budget = int(raw * limit / size * 0.95)  # at the ratio it compressed at, with room
   return Packed(0, len(files), 0, 0)
 

@@ -179,6 +179,15 @@ def test_an_anchor_compiles_into_the_cache_but_on_warp(backend, cached, tmp_path
   assert env == [str(tmp_path / "xla") if cached else ""]
 
 
+def test_the_scripts_cache_is_the_harness_default():
+  """campaign.sh names the cache for the anchors too, so it spells out the harness's default
+  path: the same folder, or the anchors' programs and the harness's would live apart (and
+  JAX's key holds the path: xla_cache's docstring)."""
+  from harness.config import RunConfig
+  default = re.search(r"^cache=\$\{XLA_CACHE:-\$HOME/(\S+)\}", CAMPAIGN.read_text(), re.M)
+  assert default and RunConfig.compile_cache == f"~/{default.group(1)}"
+
+
 def test_a_part_on_a_cpu_packs_no_cache(tmp_path):
   (tmp_path / "xla").mkdir()
   (tmp_path / "xla" / "jit_step-0123").write_bytes(b"a CPU executable")

@@ -46,6 +46,9 @@ def test_pack_writes_nothing_where_not_even_the_newest_entry_fits(tmp_path):
   out = tmp_path / "xla.tgz"
   assert xla_cache.pack(cache, out, max_mib=0.5) == xla_cache.Packed(0, 1, 0, 0)
   assert not out.exists() and not list(tmp_path.glob(".xla.tgz.*"))
+  out.write_bytes(b"an earlier part's archive")  # ... and leaves one already there alone
+  xla_cache.pack(cache, out, max_mib=0.5)
+  assert out.read_bytes() == b"an earlier part's archive"
 
 
 def test_pack_of_a_missing_cache_writes_nothing(tmp_path):
