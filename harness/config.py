@@ -21,10 +21,12 @@ class RunConfig:
   """Task name (``d4pg-bench tasks`` lists them)."""
   backend: str = "mjx"
   """Physics backend: mjx (MJX, impl=jax), warp (MuJoCo Warp) or brax."""
-  restart: Literal["cond", "ahead"] = "cond"
+  restart: Literal["cond", "ahead", "first"] = "cond"
   """How done envs restart (``tasks/env.py``): cond computes fresh starts in a lax.cond on
   the steps where some env is done (on a GPU, a wait for the device at every step); ahead
-  takes starts drawn ahead with a where, and draws them again once per unroll."""
+  takes starts drawn ahead with a where, and draws them again once per unroll; first
+  restarts each env from its own first start with a where and draws none (Brax's and
+  Playground's training auto-reset)."""
   seed: int = 0
   """First seed; seeds ``seed .. seed + seeds - 1`` are run."""
   seeds: int = 1

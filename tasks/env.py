@@ -13,7 +13,7 @@ would reach the target network, where discount 0 times NaN is still NaN, and poi
 update after it. An observation past ``MAX_OBS`` counts as blown up too: a blow-up passes
 through huge finite values on its way to inf, and those turn a layer norm NaN (``MAX_OBS``).
 
-Done envs restart automatically inside ``step``, in one of two ways (``RESTARTS``):
+Done envs restart automatically inside ``step``, in one of three ways (``RESTARTS``):
 
 * ``"cond"`` (the default): fresh starts are computed on the steps where some env is done,
   under a ``lax.cond`` over the batch (for DM Control, once per 1000 steps).
@@ -26,9 +26,16 @@ Done envs restart automatically inside ``step``, in one of two ways (``RESTARTS`
   (``benchmarks/bench_sim.py --restarts cond ahead``). An env that ends twice between two
   refills restarts from the same start twice: a valid start each time (Brax's auto-reset
   restarts each env from one cached start for the whole run).
+* ``"first"``: each env restarts from its own first start, for the whole run, chosen by the
+  same ``where``; no start is drawn after ``reset``. This is the training auto-reset of Brax
+  and MuJoCo Playground (``wrap_for_brax_training``, ``full_reset=False``), which Playground
+  keeps because a fresh start costs wall-clock: cheetah_run's settles the body for 200
+  physics steps, on a CPU the time of ~120 env steps of 128 envs
+  (``benchmarks/results/2026-12-25-cpu-s59``), paid by "cond" and "ahead" once an episode
+  (every 1 000 steps). The run's episodes then start from the K envs' first starts only.
 
-The algorithms call ``refill`` once per unroll, after their scan of steps (with ``"cond"`` it
-does nothing). Under ``jax.vmap`` a batched predicate would turn either ``cond`` into a
+The algorithms call ``refill`` once per unroll, after their scan of steps (with ``"cond"`` and
+``"first"`` it does nothing). Under ``jax.vmap`` a batched predicate would turn either ``cond`` into a
 ``select`` that computes starts every time; a vmap over seeds named ``SEED_AXIS``, or over
 policy snapshots named ``SNAPSHOT_AXIS``, keeps it a ``cond`` (decided over all of them, each
 one's own envs and RNG untouched unless they need starts). Under any vmap, mjx and brax reset
@@ -56,7 +63,7 @@ and reset it. Its square is still finite in float32 (< 3.4e38); a D4PG update on
 of 1e10 is finite, one on 1e22 NaN: a layer norm's variance E[x^2] - E[x]^2 becomes inf - inf
 (tests/test_d4pg.py)."""
 
-RESTARTS = ("cond", "ahead")
+RESTARTS = ("cond", "ahead", "first")
 """How done envs restart (the module docstring); ``make_env``'s ``restart``."""
 
 SEED_AXIS = "seeds"
@@ -100,7 +107,8 @@ class EnvState:
   key: jax.Array
   """RNG for the starts to come."""
   next_start: Any = None
-  """With restart "ahead": the backend state each env restarts from when its episode ends."""
+  """With restart "ahead" or "first": the backend state each env restarts from when its
+  episode ends."""
   start_used: jax.Array | None = None
   """With restart "ahead": [B] 1.0 where the env restarted from ``next_start`` since it was
   drawn (``refill``)."""
@@ -145,13 +153,14 @@ class BatchedEnv:
 
   def reset(self, key: jax.Array, num_envs: int) -> EnvState:
     """``num_envs`` fresh episodes. With restart "ahead", each env's first restart is from its
-    own first start, as none was drawn ahead yet (``start_used`` 1: ``refill`` draws them)."""
+    own first start, as none was drawn ahead yet (``start_used`` 1: ``refill`` draws them);
+    with "first", every restart is."""
     key, sub = jax.random.split(key)
     physics = self._over_envs(self._reset_one)(jax.random.split(sub, num_envs))
     state = EnvState(physics=physics, obs=physics.obs,
                      episode_step=jnp.zeros(num_envs, jnp.int32),
                      episode_return=jnp.zeros(num_envs, jnp.float32), key=key)
-    if self.restart == "ahead":
+    if self.restart != "cond":
       state = state.replace(next_start=physics, start_used=jnp.ones(num_envs, jnp.float32))
     return state
 
@@ -179,7 +188,7 @@ class BatchedEnv:
                         episode_length=episode_step, nonfinite=(~finite).astype(jnp.float32))
     state = state.replace(physics=physics, obs=obs, episode_step=episode_step,
                           episode_return=episode_return)
-    if self.restart == "ahead":
+    if self.restart != "cond":
       state = _restart(state, done, state.next_start).replace(
           start_used=jnp.maximum(state.start_used, done))
     else:

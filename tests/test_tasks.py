@@ -184,7 +184,7 @@ def test_unknown_task_names_choices_and_closest():
 def test_unknown_restart_names_choices_and_closest():
   with pytest.raises(UnknownChoiceError) as e:
     tasks.make_env(tasks.get_task("cartpole_swingup"), "mjx", "ahaed")
-  assert "Did you mean 'ahead'?" in _one_line(e) and "Valid: ahead, cond" in _one_line(e)
+  assert "Did you mean 'ahead'?" in _one_line(e) and "Valid: ahead, cond, first" in _one_line(e)
 
 
 def test_unknown_backend_names_choices_and_closest():
@@ -351,7 +351,36 @@ def test_restart_ahead_takes_the_drawn_start_and_refill_draws_the_used_ones():
   np.testing.assert_array_equal(env.refill(again).key, again.key)  # nothing used: no draw
 
 
-@pytest.mark.parametrize("restart", RESTARTS)
+def test_restart_first_takes_each_envs_first_start_for_the_whole_run():
+  """Restart "first" (Brax's and Playground's training auto-reset): a done env restarts from
+  its own first start every time, by a ``where`` with no ``cond``; no start is ever drawn
+  (the key stays), ``refill`` does nothing, and the episodes under way are untouched."""
+  env = _toy_env("first")
+  first = env.reset(jax.random.PRNGKey(0), 3)
+  shortest = int(np.asarray(first.physics.horizon).min())
+  state = first
+  for _ in range(3):  # three restarts of the shortest episode, each from the same start
+    state, done = _steps(env, state, shortest)
+    assert done.any() and not done.all()
+    np.testing.assert_array_equal(state.obs[done], first.obs[done])
+    np.testing.assert_array_equal(state.episode_step[done], 0)
+    assert not np.array_equal(state.obs[~done], first.obs[~done])
+    assert env.refill(state) is state
+  np.testing.assert_array_equal(state.key, first.key)
+  for a, b in zip(jax.tree.leaves(state.next_start), jax.tree.leaves(first.physics)):
+    np.testing.assert_array_equal(a, b)
+  jaxpr = str(jax.make_jaxpr(lambda s: env.refill(env.step(s, jnp.zeros((3, 1)))[0]))(state))
+  assert "cond[" not in jaxpr
+  # Seeds vmapped together run as they do alone (the where is per env).
+  run = _toy_unrolls(env, num_envs=3, unrolls=2, length=7)
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in range(3)])
+  together = jax.jit(jax.vmap(run, axis_name=SEED_AXIS))(keys)
+  for s in range(3):
+    for a, b in zip(jax.tree.leaves(jax.jit(run)(keys[s])), jax.tree.leaves(together)):
+      np.testing.assert_array_equal(a, b[s])
+
+
+@pytest.mark.parametrize("restart", [r for r in RESTARTS if r != "first"])
 def test_seeds_vmapped_keep_the_restart_a_cond_and_their_own_streams(restart):
   """Under a vmap named SEED_AXIS the restart's cond (in the step, or in the refill) stays a
   cond, not a select drawing starts every time, and each seed's trajectory equals the one it
