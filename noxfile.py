@@ -112,6 +112,18 @@ def bench_eval(session):
   session.run("python", "-m", "benchmarks.bench_eval", *session.posargs)
 
 
+@nox.session(name="bench-ppo-step")
+def bench_ppo_step(session):
+  session.install("-e", ".")
+  session.run("python", "-m", "benchmarks.bench_ppo_step", *session.posargs)
+
+
+@nox.session(name="bench-ppo-rollout")
+def bench_ppo_rollout(session):
+  session.install("-e", ".")
+  session.run("python", "-m", "benchmarks.bench_ppo_rollout", *session.posargs)
+
+
 @nox.session(name="anchor-brax")
 def anchor_brax(session):
   session.install("-e", ".")

@@ -52,7 +52,7 @@ import numpy as np
 from harness import logs
 from harness.meta import meta as make_meta
 from tasks import get_task
-from tasks.registry import check_backend, choose
+from tasks.registry import available_tasks, check_backend, choose
 
 _ALGOS = ("ppo", "sac")
 
@@ -171,6 +171,18 @@ def _brax_shims():
   finally:
     del jax.device_put_replicated
     acting.Evaluator.run_evaluation = run_evaluation
+
+
+def _is_playground_task(spec) -> bool:
+  return not spec.factory and bool(spec.source_name) and "brax" not in spec.backends
+
+
+def check_playground_task(spec) -> None:
+  """Brax's trainers here run MuJoCo Playground's DM Control Suite: ``spec`` must be one."""
+  if not _is_playground_task(spec):
+    valid = ", ".join(s.name for s in available_tasks() if _is_playground_task(s))
+    raise ValueError(f"Brax anchors run Playground's DM Control tasks; '{spec.name}' is not "
+                     f"one (valid: {valid})")
 
 
 def _trainer(algo: str, config):
@@ -326,8 +338,7 @@ def run(cfg: AnchorConfig) -> pathlib.Path:
   choose("anchor algorithm", cfg.algo, _ALGOS)
   spec = get_task(cfg.task)
   check_backend(spec, cfg.backend)
-  if spec.factory or not spec.source_name or "brax" in spec.backends:
-    raise ValueError(f"Brax anchors run Playground's DM Control tasks; '{cfg.task}' is not one")
+  check_playground_task(spec)
   overrides = parse_overrides(cfg.set)
   config = playground_config(cfg.algo, spec.source_name, overrides)
   if cfg.minutes and "num_evals" not in overrides:

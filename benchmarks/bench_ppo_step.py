@@ -75,19 +75,29 @@ def ours(spec: TaskSpec, mb: ppo_lib.Unrolls) -> Step:
   return step, ((params, algo._optimizer.init(params)), mb, jax.random.PRNGKey(2))
 
 
-def brax_loss(spec: TaskSpec):
-  """Brax PPO's loss with Playground's settings for ``spec``: (loss_fn, params, normaliser),
-  loss_fn(params, normaliser, transition, key) -> (loss, metrics)."""
+def brax_networks(spec: TaskSpec):
+  """Brax PPO's networks for ``spec`` (Playground's DM Control configs keep Brax's default
+  sizes), their initial weights and an initial observation normaliser: (net, params,
+  normaliser)."""
   from brax.training.acme import running_statistics
   from brax.training.agents.ppo import losses, networks
 
-  cfg = defaults("ppo", spec)
   net = networks.make_ppo_networks(spec.observation_size, spec.action_size,
                                    preprocess_observations_fn=running_statistics.normalize)
   params = losses.PPONetworkParams(policy=net.policy_network.init(jax.random.PRNGKey(0)),
                                    value=net.value_network.init(jax.random.PRNGKey(1)))
   normalizer = running_statistics.init_state(
       jax.ShapeDtypeStruct((spec.observation_size,), jnp.float32))
+  return net, params, normalizer
+
+
+def brax_loss(spec: TaskSpec):
+  """Brax PPO's loss with Playground's settings for ``spec``: (loss_fn, params, normaliser),
+  loss_fn(params, normaliser, transition, key) -> (loss, metrics)."""
+  from brax.training.agents.ppo import losses
+
+  cfg = defaults("ppo", spec)
+  net, params, normalizer = brax_networks(spec)
   loss_fn = functools.partial(
       losses.compute_ppo_loss, ppo_network=net, entropy_cost=cfg.entropy_cost,
       discounting=cfg.discount, reward_scaling=cfg.reward_scaling, gae_lambda=cfg.gae_lambda,
@@ -143,11 +153,15 @@ def cost(step: Step) -> dict[str, float]:
   analysis = compiled.cost_analysis()
   analysis = (analysis[0] if isinstance(analysis, list) else analysis) or {}
   hlo = compiled.as_text()
+  count = lambda op: len(re.findall(rf"^\s*\S+ = .*?\b{op}\(", hlo, re.M))
+  # A conditional or while loop copies its predicate to the host at every execution and
+  # waits for the device there (XLA GPU's thunks): the waits a program can have per step.
   return {"compile_s": round(compile_s, 2),
           "gflop": round(analysis.get("flops", 0.0) / 1e9, 4),
           "gbytes_accessed": round(analysis.get("bytes accessed", 0.0) / 1e9, 4),
           "fusions": len(re.findall(r"^\s*\S+ = \S+ fusion\(", hlo, re.M)),
-          "instructions": len(re.findall(r"^\s*\S+ = ", hlo, re.M))}
+          "instructions": len(re.findall(r"^\s*\S+ = ", hlo, re.M)),
+          "conditionals": count("conditional"), "whiles": count("while")}
 
 
 def step_times(steps: dict[str, Step], repeats: int) -> dict[str, list[float]]:

@@ -167,6 +167,12 @@ ppo_step() {  # ppo_step LIMIT_S [TASK]
     --batch-sizes 1024 256 --repeats 100 --out "$out/ppo_step.json" 2> "$out/ppo_step.log"
   pack
 }
+# PPO's rollout, ours (restart cond and ahead) beside Brax's in one process (bench_ppo_rollout).
+ppo_rollout() {  # ppo_rollout LIMIT_S TASK
+  timeout "$1" python -m benchmarks.bench_ppo_rollout --task "$2" --repeats 10 \
+    --out "$out/ppo_rollout_$2.json" 2> "$out/ppo_rollout_$2.log"
+  pack
+}
 
 case $part in
   # Session 56's hand-made train command, run straight under $OUT, lost its run folders: a
@@ -788,6 +794,21 @@ case $part in
   # minute of Brax PPO on the same machine (its 45.5 s came from another H100, s50), two calls.
   s59c) anchor ppo cheetah_run 1.0 440 ;;
   s59d) alone_seeds cheetah_run 260 190 0 1 ;;
+  # s60a-s60c: where our PPO's iteration loses to Brax PPO's on cheetah_run (0.89-0.92x its
+  # env steps/s on s59's H100, the minibatch step within 2-4 %) and acrobot_swingup (0.96x).
+  # Brax restarts each env from its first start; ours draws a fresh one every episode, and
+  # cheetah_run's settles for 200 physics steps (results/2026-12-25-cpu-s59). s60a: the
+  # rollouts side by side, ours with each restart; s60b, s60c: our one-seed PPO with restart
+  # "first" (Brax's) and "ahead" end to end, on the machine that runs s59a (Brax PPO) and s59b
+  # (restart "cond").
+  s60a) ppo_rollout 300 cheetah_run
+        ppo_rollout 240 acrobot_swingup ;;
+  s60b) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 260 ppo_1seed_first --restart first ;;
+  s60c) EVAL_EVERY=4915200 SEEDS=1 train ppo cheetah_run 0.5 260 ppo_1seed_ahead --restart ahead ;;
+  # s61a, s61b: cheetah_run's one-card ratio with other seeds on both sides (s59's Brax PPO
+  # seed 0 crossed 600 at 43.1 s and fell to 0.3 by 57.5 s; D4PG's seeds 0-1 took 18.0 s).
+  s61a) SEED=1 anchor ppo cheetah_run 1.0 440 ;;
+  s61b) alone_seeds cheetah_run 260 190 2 3 ;;
   s50a) alone_seeds finger_turn_hard 200 160 0 1
         anchor ppo finger_turn_hard 1.0 210 ;;
   # s50b: one seed's evaluation under a vmap of one against harness.devices.per_seed, which

@@ -13,8 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks import (anchor_brax, bench_eval, bench_learner, bench_ppo_step, bench_sim,
-                        trace_split)
+from benchmarks import (anchor_brax, bench_eval, bench_learner, bench_ppo_rollout,
+                        bench_ppo_step, bench_sim, trace_split)
 from helpers import ToyState, make_toy_env
 from harness import logs
 from reports.runs import load_runs
@@ -348,6 +348,39 @@ def test_bench_ppo_step_writes_both_sides(tmp_path):
     assert row["gflop"] > 0 and row["fusions"] > 0 and row["median_ms"] > 0
   assert ours["median_vs_brax"] == pytest.approx(ours["median_ms"] / brax["median_ms"],
                                                   rel=1e-2)
+
+
+def test_bench_ppo_rollout_times_both_sides_at_one_shape(tmp_path, capsys):
+  """4 envs x 2 unrolls of cartpole_swingup's 30 steps: 240 env steps a rollout on each side.
+  Brax's auto-reset is a ``where`` (no conditional, no wait for a GPU); our restart "cond"
+  is one."""
+  out = tmp_path / "rollout.json"
+  assert bench_ppo_rollout.main(["--task", "cartpole_swingup", "--num-envs", "4",
+                                 "--num-unrolls", "2", "--sides", "ours", "brax",
+                                 "--repeats", "2", "--out", str(out)]) == 0
+  ours, brax = json.loads(out.read_text())["rows"]
+  assert (ours["side"], brax["side"]) == ("ours", "brax")
+  for row in (ours, brax):
+    assert (row["num_envs"], row["rollout_length"], row["env_steps"]) == (4, 60, 240)
+    assert row["fusions"] > 0 and row["whiles"] >= 2
+    assert 0 < row["min_ms"] <= row["median_ms"] and row["min_ms"] <= row["mean_ms"]
+    assert row["env_steps_per_s"] == pytest.approx(240 / (row["mean_ms"] / 1e3), rel=1e-2)
+  assert (ours["conditionals"], brax["conditionals"]) == (1, 0)
+  assert ours["mean_vs_brax"] == pytest.approx(ours["mean_ms"] / brax["mean_ms"], rel=1e-2)
+  assert "mean_vs_brax" not in brax
+  # Each compile is told as it ends: a call cut mid-row keeps what it had in its log.
+  assert "cartpole_swingup: ours compiled in " in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--num-envs", "0"], "--num-envs and --num-unrolls must be >= 1"),
+    (["--task", "ant"], "'ant' is not one (valid: acrobot_swingup, "),
+    (["--task", "cheetah_walk"], "'cheetah_walk' is not one"),
+])
+def test_bench_ppo_rollout_refuses_what_it_cannot_run(args, message, capsys):
+  with pytest.raises(SystemExit) as e:
+    bench_ppo_rollout.main(args)
+  assert e.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_bench_eval_times_the_three_programs_on_the_same_returns(tmp_path, capsys):

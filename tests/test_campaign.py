@@ -20,7 +20,8 @@ import tarfile
 import pytest
 import tyro
 
-from benchmarks import anchor_brax, bench_eval, bench_learner, bench_ppo_step, bench_sim
+from benchmarks import (anchor_brax, bench_eval, bench_learner, bench_ppo_rollout, bench_ppo_step,
+                        bench_sim)
 from harness import cli
 
 CAMPAIGN = pathlib.Path(__file__).parent.parent / "benchmarks" / "campaign.sh"
@@ -37,7 +38,8 @@ its last command."""
 MAINS = {"benchmarks.bench_learner": bench_learner.main, "benchmarks.bench_sim": bench_sim.main,
          "benchmarks.bench_eval": bench_eval.main,
          "benchmarks.anchor_brax": anchor_brax.main, "harness.cli": cli.main,
-         "benchmarks.bench_ppo_step": bench_ppo_step.main}
+         "benchmarks.bench_ppo_step": bench_ppo_step.main,
+         "benchmarks.bench_ppo_rollout": bench_ppo_rollout.main}
 
 
 class _Parsed(BaseException):
