@@ -30,7 +30,7 @@ Done envs restart automatically inside ``step``, in one of three ways (``RESTART
   same ``where``; no start is drawn after ``reset``. This is the training auto-reset of Brax
   and MuJoCo Playground (``wrap_for_brax_training``, ``full_reset=False``), which Playground
   keeps because a fresh start costs wall-clock: cheetah_run's settles the body for 200
-  physics steps, on a CPU the time of ~120 env steps of 128 envs
+  physics steps, on a CPU the time of 120-160 env steps of 128 envs
   (``benchmarks/results/2026-12-25-cpu-s59``), paid by "cond" and "ahead" once an episode
   (every 1 000 steps). The run's episodes then start from the K envs' first starts only.
 
