@@ -19,8 +19,8 @@ Playground's DM Control configs keep) on every side:
   auto-reset is a ``where`` to the episode's first state.
 
 Each row has the compiled program's account (``bench_ppo_step.cost``: fusions; conditionals
-and while loops, each a wait for the device at every execution on a GPU) and the median time
-per rollout over alternating calls, each side carrying its env state from call to call, so
+and while loops, each a wait for the device at every execution on a GPU) and the time per
+rollout over alternating calls, each side carrying its env state from call to call, so
 that episodes end and restart as in training: at Playground's 480 steps a rollout, about every
 other call ends the envs' 1 000-step episodes, so the rate is taken from the mean (training's),
 and the median and the least are kept beside it. The account is of the program's text, not of
@@ -78,11 +78,13 @@ def ours(spec: TaskSpec, cfg: ppo_lib.PPOConfig, restart: str) -> Side:
   state = jax.jit(algo.init)(jax.random.PRNGKey(0))
 
   def rollout(env_state, key, params):
+    # The weights and the normaliser are arguments, as in training: constants would fold.
+    ppo_params, obs_stats = params
     env_state, record, metrics = algo._rollout(
-        state.replace(env_state=env_state, params=params), key)
+        state.replace(env_state=env_state, params=ppo_params, obs_stats=obs_stats), key)
     return env_state, (record, metrics)
 
-  return Side(jax.jit(rollout), state.env_state, state.params,
+  return Side(jax.jit(rollout), state.env_state, (state.params, state.obs_stats),
               cfg.num_envs * cfg.rollout_length)
 
 
@@ -141,10 +143,9 @@ def rollout_times(sides: dict[str, Side], repeats: int) -> dict[str, list[float]
 def measure(task: str, cfg: ppo_lib.PPOConfig, names: list[str], repeats: int,
             report: Callable[[str], None]) -> list[dict]:
   spec = get_task(task)
-  sides, rows = {}, []
+  sides, rows, key = {}, [], jax.random.PRNGKey(0)
   for name in names:
     sides[name] = side = SIDES[name](spec, cfg)
-    key = jax.random.PRNGKey(0)
     rows.append({"task": task, "side": name, "num_envs": cfg.num_envs,
                  "rollout_length": cfg.rollout_length, "env_steps": side.env_steps,
                  **bench_ppo_step.cost((side.fn, (side.carry, key, side.params)))})

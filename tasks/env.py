@@ -35,11 +35,12 @@ Done envs restart automatically inside ``step``, in one of three ways (``RESTART
   (every 1 000 steps). The run's episodes then start from the K envs' first starts only.
 
 The algorithms call ``refill`` once per unroll, after their scan of steps (with ``"cond"`` and
-``"first"`` it does nothing). Under ``jax.vmap`` a batched predicate would turn either ``cond`` into a
-``select`` that computes starts every time; a vmap over seeds named ``SEED_AXIS``, or over
-policy snapshots named ``SNAPSHOT_AXIS``, keeps it a ``cond`` (decided over all of them, each
-one's own envs and RNG untouched unless they need starts). Under any vmap, mjx and brax reset
-and step all the seeds' envs as one batch of S K (``_vmap_envs``).
+``"first"`` it does nothing). Under ``jax.vmap`` a batched predicate would turn either
+``cond`` into a ``select`` that computes starts every time; a vmap over seeds named
+``SEED_AXIS``, or over policy snapshots named ``SNAPSHOT_AXIS``, keeps it a ``cond``
+(decided over all of them, each one's own envs and RNG untouched unless they need starts).
+Under any vmap, mjx and brax reset and step all the seeds' envs as one batch of S K
+(``_vmap_envs``).
 """
 
 from __future__ import annotations

@@ -380,7 +380,7 @@ def test_restart_first_takes_each_envs_first_start_for_the_whole_run():
       np.testing.assert_array_equal(a, b[s])
 
 
-@pytest.mark.parametrize("restart", [r for r in RESTARTS if r != "first"])
+@pytest.mark.parametrize("restart", [r for r in RESTARTS if r != "first"])  # "first": no cond
 def test_seeds_vmapped_keep_the_restart_a_cond_and_their_own_streams(restart):
   """Under a vmap named SEED_AXIS the restart's cond (in the step, or in the refill) stays a
   cond, not a select drawing starts every time, and each seed's trajectory equals the one it
