@@ -9,6 +9,9 @@
   nox -s bench-manipulation       # GPU: the manipulation grid
   nox -s bench-sim -- ARGS        # raw simulator throughput
   nox -s bench-learner -- ARGS    # D4PG learner updates/s and the loop's time split
+  nox -s bench-eval -- ARGS       # one evaluation's run and compile time per task
+  nox -s bench-ppo-step -- ARGS   # PPO's minibatch step, ours beside Brax PPO's
+  nox -s bench-ppo-rollout -- ARGS  # PPO's rollout, ours with each restart beside Brax PPO's
   nox -s anchor-brax -- ARGS      # one Brax PPO / SAC run with Playground's config
   nox -s report -- RUNS -o OUT    # figures and tables from run directories
   nox -s check -- RUNS            # regression thresholds
@@ -94,40 +97,40 @@ def bench_manipulation(session):
   _bench(session, "manipulation", "sweeps/manipulation.toml")
 
 
+def _module(session, module: str):
+  """A benchmark tool run as ``python -m module``, the session's arguments passed on."""
+  session.install("-e", ".")
+  session.run("python", "-m", module, *session.posargs)
+
+
 @nox.session(name="bench-sim")
 def bench_sim(session):
-  session.install("-e", ".")
-  session.run("python", "-m", "benchmarks.bench_sim", *session.posargs)
+  _module(session, "benchmarks.bench_sim")
 
 
 @nox.session(name="bench-learner")
 def bench_learner(session):
-  session.install("-e", ".")
-  session.run("python", "-m", "benchmarks.bench_learner", *session.posargs)
+  _module(session, "benchmarks.bench_learner")
 
 
 @nox.session(name="bench-eval")
 def bench_eval(session):
-  session.install("-e", ".")
-  session.run("python", "-m", "benchmarks.bench_eval", *session.posargs)
+  _module(session, "benchmarks.bench_eval")
 
 
 @nox.session(name="bench-ppo-step")
 def bench_ppo_step(session):
-  session.install("-e", ".")
-  session.run("python", "-m", "benchmarks.bench_ppo_step", *session.posargs)
+  _module(session, "benchmarks.bench_ppo_step")
 
 
 @nox.session(name="bench-ppo-rollout")
 def bench_ppo_rollout(session):
-  session.install("-e", ".")
-  session.run("python", "-m", "benchmarks.bench_ppo_rollout", *session.posargs)
+  _module(session, "benchmarks.bench_ppo_rollout")
 
 
 @nox.session(name="anchor-brax")
 def anchor_brax(session):
-  session.install("-e", ".")
-  session.run("python", "-m", "benchmarks.anchor_brax", *session.posargs)
+  _module(session, "benchmarks.anchor_brax")
 
 
 @nox.session
