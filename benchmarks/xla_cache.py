@@ -54,20 +54,12 @@ def _entries(cache: pathlib.Path) -> list[pathlib.Path]:
   return sorted(files, key=lambda p: p.stat().st_mtime, reverse=True)
 
 
-def _write(cache: pathlib.Path, files: list[pathlib.Path], out: pathlib.Path, limit: int) -> int:
-  """Writes ``files`` (relative to ``cache``) to ``out`` if their archive is at most ``limit``
-  bytes; returns the archive's size either way. Through a temporary name, so that a pack cut
-  off mid-write, or one too large, never replaces a whole one."""
-  tmp = out.with_name(f".{out.name}.{os.getpid()}")
-  with tarfile.open(tmp, "w:gz") as tar:
+def _archive(cache: pathlib.Path, files: list[pathlib.Path], path: pathlib.Path) -> int:
+  """Writes ``files`` (relative to ``cache``) as a gzipped tar at ``path``; returns its size."""
+  with tarfile.open(path, "w:gz") as tar:
     for f in files:
       tar.add(f, arcname=str(f.relative_to(cache)), recursive=False)
-  size = tmp.stat().st_size
-  if size <= limit:
-    tmp.replace(out)
-  else:
-    tmp.unlink()
-  return size
+  return path.stat().st_size
 
 
 def pack(cache: pathlib.Path, out: pathlib.Path, max_mib: float = MAX_MIB) -> Packed:
@@ -85,6 +77,9 @@ def pack(cache: pathlib.Path, out: pathlib.Path, max_mib: float = MAX_MIB) -> Pa
   files = _entries(cache) if cache.is_dir() else []
   limit = int(max_mib * 2**20)
   budget = 4 * limit
+  # Through a temporary name: a pack cut off mid-write, or one too large, never replaces a
+  # whole one already there.
+  tmp = out.with_name(f".{out.name}.{os.getpid()}")
   while files:
     chosen, raw = [], 0
     for f in files:
@@ -95,10 +90,12 @@ def pack(cache: pathlib.Path, out: pathlib.Path, max_mib: float = MAX_MIB) -> Pa
       raw += size
     if not chosen:
       break
-    size = _write(cache, chosen, out, limit)
-    if size <= limit:
-      return Packed(len(chosen), len(files), raw, size)
-    budget = int(raw * limit / size * 0.95)  # at the ratio it compressed at, with room
+    archived = _archive(cache, chosen, tmp)
+    if archived <= limit:
+      tmp.replace(out)
+      return Packed(len(chosen), len(files), raw, archived)
+    tmp.unlink()
+    budget = int(raw * limit / archived * 0.95)  # at the ratio it compressed at, with room
   return Packed(0, len(files), 0, 0)
 
 

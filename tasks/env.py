@@ -162,7 +162,9 @@ class BatchedEnv:
                      episode_step=jnp.zeros(num_envs, jnp.int32),
                      episode_return=jnp.zeros(num_envs, jnp.float32), key=key)
     if self.restart != "cond":
-      state = state.replace(next_start=physics, start_used=jnp.ones(num_envs, jnp.float32))
+      state = state.replace(next_start=physics)
+    if self.restart == "ahead":
+      state = state.replace(start_used=jnp.ones(num_envs, jnp.float32))
     return state
 
   def step(self, state: EnvState, action: jax.Array) -> tuple[EnvState, StepResult]:
@@ -190,8 +192,9 @@ class BatchedEnv:
     state = state.replace(physics=physics, obs=obs, episode_step=episode_step,
                           episode_return=episode_return)
     if self.restart != "cond":
-      state = _restart(state, done, state.next_start).replace(
-          start_used=jnp.maximum(state.start_used, done))
+      state = _restart(state, done, state.next_start)
+      if self.restart == "ahead":  # "first" never draws again: nothing to mark
+        state = state.replace(start_used=jnp.maximum(state.start_used, done))
     else:
       state = jax.lax.cond(_any_over_independent(jnp.any(done > 0)), self._reset_done,
                            lambda s, d: s, state, done)
